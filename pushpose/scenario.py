@@ -1,0 +1,451 @@
+"""Scenario files: parsing, validation and the immutable :class:`Scenario` value.
+
+The file format is the contract in ``docs/scenario-format.md`` (SI units, angles in
+degrees). Every problem is reported as a :class:`~pushpose.errors.ScenarioError` whose
+one-line message names the file, the dotted key and the reason; nothing is run on a
+scenario that failed validation.
+
+Structural checks (types, ranges, unknown keys) live here; checks that need geometry
+(convexity, s0 on a vertex, whether the finger can touch the object) are in
+:func:`pushpose.geometry.validate_geometry`, which :func:`load_scenario` calls too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pushpose.errors import ScenarioError
+
+__all__ = [
+    "ContactSpec",
+    "FingerSpec",
+    "MotionSegment",
+    "ObjectSpec",
+    "PlaneSpec",
+    "Scenario",
+    "StartSpec",
+    "Sweep",
+    "load_scenario",
+    "parse_scenario",
+]
+
+_NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
+TOLERANCE_KEYS = ("u_max_deg", "theta_end_deg", "position_end_m")
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """The pushed object. ``vertices``: polygon vertices (n, 2) in m, as listed in the file."""
+
+    shape: str
+    vertices: tuple[tuple[float, float], ...] | None = None
+    semi_axes: tuple[float, float] | None = None
+    mass: float = 0.1
+
+
+@dataclass(frozen=True)
+class FingerSpec:
+    """The pushing finger; ``angle`` (deg) rotates the finger frame, fixed in time."""
+
+    shape: str
+    radius: float | None = None
+    semi_axes: tuple[float, float] | None = None
+    length: float | None = None
+    angle: float = 0.0
+
+
+@dataclass(frozen=True)
+class PlaneSpec:
+    """Support plane: Coulomb coefficient ``mu`` and gravity ``g`` (m/s^2)."""
+
+    mu: float
+    g: float = 9.81
+
+
+@dataclass(frozen=True)
+class ContactSpec:
+    """Finger-object contact; ``mu`` is its Coulomb coefficient (0: the paper's model)."""
+
+    mu: float = 0.0
+
+
+@dataclass(frozen=True)
+class StartSpec:
+    """Initial contact: ``s0`` (m) on the object boundary, ``u0`` on the finger (deg, or m)."""
+
+    s0: float
+    u0: float
+
+
+@dataclass(frozen=True)
+class MotionSegment:
+    """One piece of the finger motion: constant ``acceleration`` (m/s^2) for ``duration`` s."""
+
+    duration: float
+    acceleration: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One scenario field (``parameter``, a dotted key) varied over ``values``."""
+
+    parameter: str
+    values: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated push scenario. Immutable; derive variants with :meth:`replace_value`."""
+
+    name: str
+    object: ObjectSpec
+    finger: FingerSpec
+    plane: PlaneSpec
+    start: StartSpec
+    motion: tuple[MotionSegment, ...]
+    contact: ContactSpec = ContactSpec()
+    description: str = ""
+    output_dt: float = 0.01
+    sweep: Sweep | None = None
+    tolerance: Mapping[str, Any] = field(default_factory=dict)
+    backends: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    source: str | None = None
+
+    @property
+    def duration(self) -> float:
+        """Total push duration, s."""
+        return float(sum(seg.duration for seg in self.motion))
+
+    def replace_value(self, dotted_key: str, value: Any) -> Scenario:
+        """Return a copy with one scalar field (for example ``"start.s0"``) replaced."""
+        table, _, key = dotted_key.partition(".")
+        if not key:
+            if table in ("output_dt",):
+                return dataclasses.replace(self, **{table: value})
+            raise ScenarioError(f"cannot vary '{dotted_key}'", file=self.source, key="sweep")
+        mapping = {
+            "object": "object",
+            "finger": "finger",
+            "plane": "plane",
+            "start": "start",
+            "contact": "contact",
+        }
+        if table not in mapping or "." in key:
+            raise ScenarioError(
+                f"cannot vary '{dotted_key}'", file=self.source, key="sweep.parameter"
+            )
+        sub = getattr(self, mapping[table])
+        if key not in {f.name for f in dataclasses.fields(sub)}:
+            raise ScenarioError(
+                f"unknown field '{dotted_key}'", file=self.source, key="sweep.parameter"
+            )
+        return dataclasses.replace(self, **{mapping[table]: dataclasses.replace(sub, **{key: value})})
+
+    def samples(self) -> list[tuple[float | None, Scenario]]:
+        """The sweep's samples as ``(value, scenario)``; one ``(None, self)`` without a sweep."""
+        if self.sweep is None:
+            return [(None, self)]
+        return [(v, self.replace_value(self.sweep.parameter, v)) for v in self.sweep.values]
+
+
+# ---------------------------------------------------------------------------------------
+# Parsing
+# ---------------------------------------------------------------------------------------
+
+
+class _Reader:
+    """Reads typed values out of a TOML table, naming the dotted key in every error."""
+
+    def __init__(self, file: str | None):
+        self.file = file
+
+    def fail(self, key: str, reason: str) -> ScenarioError:
+        return ScenarioError(reason, file=self.file, key=key)
+
+    def table(self, data: Mapping[str, Any], key: str, *, required: bool = True) -> dict[str, Any]:
+        value = data.get(key.rsplit(".", 1)[-1])
+        if value is None:
+            if required:
+                raise self.fail(key, "missing required table")
+            return {}
+        if not isinstance(value, dict):
+            raise self.fail(key, "must be a table")
+        return value
+
+    def check_keys(self, data: Mapping[str, Any], prefix: str, allowed: set[str]) -> None:
+        for k in data:
+            if k not in allowed:
+                where = f"{prefix}.{k}" if prefix else k
+                raise self.fail(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+    def number(
+        self,
+        data: Mapping[str, Any],
+        prefix: str,
+        key: str,
+        *,
+        default: float | None = None,
+        required: bool = False,
+        positive: bool = False,
+        nonnegative: bool = False,
+    ) -> float | None:
+        where = f"{prefix}.{key}" if prefix else key
+        if key not in data:
+            if required:
+                raise self.fail(where, "missing required value")
+            return default
+        return self.as_number(data[key], where, positive=positive, nonnegative=nonnegative)
+
+    def as_number(
+        self, value: Any, where: str, *, positive: bool = False, nonnegative: bool = False
+    ) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(where, f"must be a number, got {type(value).__name__}")
+        x = float(value)
+        if not math.isfinite(x):
+            raise self.fail(where, f"must be finite, got {value}")
+        if positive and x <= 0:
+            raise self.fail(where, f"must be > 0, got {value}")
+        if nonnegative and x < 0:
+            raise self.fail(where, f"must be >= 0, got {value}")
+        return x
+
+    def pair(self, value: Any, where: str, *, positive: bool = False) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.fail(where, "must be a list of two numbers")
+        a, b = (self.as_number(v, f"{where}[{i}]", positive=positive) for i, v in enumerate(value))
+        return (a, b)
+
+    def string(
+        self, data: Mapping[str, Any], prefix: str, key: str, choices: tuple[str, ...] | None = None
+    ) -> str:
+        where = f"{prefix}.{key}" if prefix else key
+        if key not in data:
+            raise self.fail(where, "missing required value")
+        value = data[key]
+        if not isinstance(value, str):
+            raise self.fail(where, f"must be a string, got {type(value).__name__}")
+        if choices is not None and value not in choices:
+            raise self.fail(where, f"must be one of {', '.join(repr(c) for c in choices)}, got {value!r}")
+        return value
+
+
+def _parse_object(r: _Reader, data: dict[str, Any]) -> ObjectSpec:
+    shape = r.string(data, "object", "shape", ("polygon", "ellipse"))
+    if shape == "polygon":
+        r.check_keys(data, "object", {"shape", "vertices", "mass"})
+        if "vertices" not in data:
+            raise r.fail("object.vertices", "missing required value for a polygon")
+        raw = data["vertices"]
+        if not isinstance(raw, list):
+            raise r.fail("object.vertices", "must be a list of [x, y] pairs")
+        verts = tuple(r.pair(v, f"object.vertices[{i}]") for i, v in enumerate(raw))
+        if len(verts) < 3:
+            raise r.fail("object.vertices", f"a polygon needs at least 3 vertices, got {len(verts)}")
+        mass = r.number(data, "object", "mass", default=0.1, positive=True)
+        return ObjectSpec(shape=shape, vertices=verts, mass=float(mass))
+    r.check_keys(data, "object", {"shape", "semi_axes", "mass"})
+    if "semi_axes" not in data:
+        raise r.fail("object.semi_axes", "missing required value for an ellipse")
+    axes = r.pair(data["semi_axes"], "object.semi_axes", positive=True)
+    mass = r.number(data, "object", "mass", default=0.1, positive=True)
+    return ObjectSpec(shape=shape, semi_axes=axes, mass=float(mass))
+
+
+def _parse_finger(r: _Reader, data: dict[str, Any]) -> FingerSpec:
+    shape = r.string(data, "finger", "shape", ("disc", "ellipse", "line"))
+    size_key = {"disc": "radius", "ellipse": "semi_axes", "line": "length"}[shape]
+    r.check_keys(data, "finger", {"shape", "angle", size_key})
+    angle = float(r.number(data, "finger", "angle", default=0.0))
+    if size_key not in data:
+        raise r.fail(f"finger.{size_key}", f"missing required value for a {shape} finger")
+    if shape == "disc":
+        radius = r.number(data, "finger", "radius", required=True, positive=True)
+        return FingerSpec(shape=shape, radius=radius, angle=angle)
+    if shape == "ellipse":
+        axes = r.pair(data["semi_axes"], "finger.semi_axes", positive=True)
+        return FingerSpec(shape=shape, semi_axes=axes, angle=angle)
+    length = r.number(data, "finger", "length", required=True, positive=True)
+    return FingerSpec(shape=shape, length=length, angle=angle)
+
+
+def _parse_motion(r: _Reader, data: dict[str, Any]) -> tuple[MotionSegment, ...]:
+    r.check_keys(data, "motion", {"acceleration", "duration", "segments"})
+    if "segments" in data:
+        if "acceleration" in data or "duration" in data:
+            raise r.fail("motion.segments", "give either segments or acceleration and duration")
+        raw = data["segments"]
+        if not isinstance(raw, list) or not raw:
+            raise r.fail("motion.segments", "must be a non-empty list of tables")
+        segs = []
+        for i, seg in enumerate(raw):
+            where = f"motion.segments[{i}]"
+            if not isinstance(seg, dict):
+                raise r.fail(where, "must be a table {duration = ..., acceleration = [ax, ay]}")
+            r.check_keys(seg, where, {"duration", "acceleration"})
+            dur = r.number(seg, where, "duration", required=True, positive=True)
+            if "acceleration" not in seg:
+                raise r.fail(f"{where}.acceleration", "missing required value")
+            acc = r.pair(seg["acceleration"], f"{where}.acceleration")
+            segs.append(MotionSegment(duration=float(dur), acceleration=acc))
+        return tuple(segs)
+    if "acceleration" not in data:
+        raise r.fail("motion.acceleration", "missing required value")
+    acc = r.pair(data["acceleration"], "motion.acceleration")
+    dur = r.number(data, "motion", "duration", required=True, positive=True)
+    return (MotionSegment(duration=float(dur), acceleration=acc),)
+
+
+def _parse_sweep(r: _Reader, data: dict[str, Any]) -> Sweep:
+    r.check_keys(data, "sweep", {"parameter", "values", "start", "stop", "num"})
+    param = r.string(data, "sweep", "parameter")
+    if "values" in data:
+        if any(k in data for k in ("start", "stop", "num")):
+            raise r.fail("sweep.values", "give either values or start, stop and num")
+        raw = data["values"]
+        if not isinstance(raw, list) or not raw:
+            raise r.fail("sweep.values", "must be a non-empty list of numbers")
+        values = tuple(r.as_number(v, f"sweep.values[{i}]") for i, v in enumerate(raw))
+    else:
+        start = r.number(data, "sweep", "start", required=True)
+        stop = r.number(data, "sweep", "stop", required=True)
+        num = data.get("num")
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise r.fail("sweep.num", "must be a whole number >= 1")
+        if num == 1:
+            values = (float(start),)
+        else:
+            step = (stop - start) / (num - 1)
+            values = tuple(float(start + i * step) for i in range(num))
+    return Sweep(parameter=param, values=values)
+
+
+def _parse_tolerance(r: _Reader, data: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if key in TOLERANCE_KEYS:
+            out[key] = r.as_number(value, f"tolerance.{key}", nonnegative=True)
+        elif key == "include_sensitive":
+            if not isinstance(value, bool):
+                raise r.fail("tolerance.include_sensitive", "must be true or false")
+            out[key] = value
+        elif isinstance(value, dict):
+            sub = {}
+            for k2, v2 in value.items():
+                if k2 not in TOLERANCE_KEYS:
+                    raise r.fail(
+                        f"tolerance.{key}.{k2}",
+                        f"unknown key (allowed: {', '.join(TOLERANCE_KEYS)})",
+                    )
+                sub[k2] = r.as_number(v2, f"tolerance.{key}.{k2}", nonnegative=True)
+            out[key] = sub
+        else:
+            raise r.fail(
+                f"tolerance.{key}",
+                f"unknown key (allowed: {', '.join(TOLERANCE_KEYS)}, include_sensitive, "
+                "or a [tolerance.BACKEND] table)",
+            )
+    return out
+
+
+def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Scenario:
+    """Validate a parsed TOML mapping and build a :class:`Scenario`.
+
+    Raises :class:`ScenarioError` naming ``source`` and the offending dotted key.
+    """
+    from pushpose.geometry import validate_geometry
+
+    r = _Reader(source)
+    top = {
+        "name", "description", "object", "finger", "plane", "contact", "start", "motion",
+        "output", "sweep", "tolerance", "backends",
+    }
+    r.check_keys(data, "", top)
+    name = r.string(data, "", "name")
+    if not _NAME_RE.match(name):
+        raise r.fail("name", f"must use only letters, digits, '-' and '_', got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise r.fail("description", "must be a string")
+
+    obj = _parse_object(r, r.table(data, "object"))
+    finger = _parse_finger(r, r.table(data, "finger"))
+
+    plane_t = r.table(data, "plane")
+    r.check_keys(plane_t, "plane", {"mu", "g"})
+    plane = PlaneSpec(
+        mu=float(r.number(plane_t, "plane", "mu", required=True, nonnegative=True)),
+        g=float(r.number(plane_t, "plane", "g", default=9.81, positive=True)),
+    )
+    contact_t = r.table(data, "contact", required=False)
+    r.check_keys(contact_t, "contact", {"mu"})
+    contact = ContactSpec(mu=float(r.number(contact_t, "contact", "mu", default=0.0, nonnegative=True)))
+
+    start_t = r.table(data, "start")
+    r.check_keys(start_t, "start", {"s0", "u0"})
+    start = StartSpec(
+        s0=float(r.number(start_t, "start", "s0", required=True)),
+        u0=float(r.number(start_t, "start", "u0", required=True)),
+    )
+    motion = _parse_motion(r, r.table(data, "motion"))
+
+    output_t = r.table(data, "output", required=False)
+    r.check_keys(output_t, "output", {"dt"})
+    output_dt = float(r.number(output_t, "output", "dt", default=0.01, positive=True))
+
+    sweep = None
+    if "sweep" in data:
+        sweep = _parse_sweep(r, r.table(data, "sweep"))
+    tolerance = _parse_tolerance(r, r.table(data, "tolerance", required=False))
+    backends_t = r.table(data, "backends", required=False)
+    backends: dict[str, dict[str, Any]] = {}
+    for bname, settings in backends_t.items():
+        if not isinstance(settings, dict):
+            raise r.fail(f"backends.{bname}", "must be a table of settings")
+        backends[bname] = dict(settings)
+
+    scenario = Scenario(
+        name=name,
+        description=description,
+        object=obj,
+        finger=finger,
+        plane=plane,
+        contact=contact,
+        start=start,
+        motion=motion,
+        output_dt=output_dt,
+        sweep=sweep,
+        tolerance=tolerance,
+        backends=backends,
+        source=source,
+    )
+    if sweep is not None:
+        for i, (_, sample) in enumerate(scenario.samples()):
+            validate_geometry(sample, key_hint=f"sweep.values[{i}]")
+    else:
+        validate_geometry(scenario)
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError("no such scenario file", file=source) from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot read: {exc.strerror}", file=source) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"malformed TOML: {exc}", file=source) from None
+    return parse_scenario(data, source=source)

@@ -1,0 +1,139 @@
+"""The immutable result of one push: :class:`Trajectory` and its :class:`Event` list."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pushpose.atomic import atomic_write_text
+
+__all__ = ["CONTACT_MODES", "CSV_COLUMNS", "Event", "Trajectory"]
+
+Array = NDArray[np.float64]
+
+CONTACT_MODES = ("edge", "vertex", "smooth", "none")
+CSV_COLUMNS = ("t", "finger_x", "finger_y", "x", "y", "theta", "u", "s", "contact", "normal_force")
+
+
+@dataclass(frozen=True)
+class Event:
+    """A change of contact during a push.
+
+    ``kind`` is one of ``edge_to_vertex``, ``vertex_to_edge``, ``contact_lost``,
+    ``recontact``, ``off_finger_end``, ``at_rest``, ``segment``; ``t`` in s; ``detail`` free text
+    (for example ``"edge 0 -> vertex 1"``).
+    """
+
+    t: float
+    kind: str
+    detail: str = ""
+
+
+def _frozen(a: Any, dtype: Any = float) -> NDArray[Any]:
+    arr = np.array(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One push sampled on the output grid (n rows).
+
+    Arrays: ``t`` (n,) s, increasing from 0; ``finger`` (n, 2) finger origin, m; ``pose``
+    (n, 3) object centroid x, y (m) and orientation theta (deg, continuous); ``u`` (n,)
+    contact on the finger (deg, or m for a line; NaN once contact is lost); ``s`` (n,) contact
+    on the object boundary in [0, perimeter), m (NaN without contact); ``contact`` (n,) one of
+    :data:`CONTACT_MODES`; ``normal_force`` (n,) N. ``events`` are the contact changes and
+    ``meta`` what the backend records (version, settings, wall time, penetration...).
+    The arrays are read-only; the checks in ``__post_init__`` keep every trajectory sane.
+    """
+
+    t: Array
+    finger: Array
+    pose: Array
+    u: Array
+    s: Array
+    contact: NDArray[Any]
+    normal_force: Array
+    backend: str
+    scenario: str
+    events: tuple[Event, ...] = ()
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = len(np.asarray(self.t))
+        shapes = {
+            "t": (n,), "finger": (n, 2), "pose": (n, 3), "u": (n,), "s": (n,),
+            "contact": (n,), "normal_force": (n,),
+        }
+        for name, shape in shapes.items():
+            arr = _frozen(getattr(self, name), dtype=object if name == "contact" else float)
+            if arr.shape != shape:
+                raise ValueError(f"Trajectory.{name} has shape {arr.shape}, expected {shape}")
+            object.__setattr__(self, name, arr)
+        if n == 0:
+            raise ValueError("Trajectory needs at least one row")
+        if np.any(np.diff(self.t) <= 0):
+            raise ValueError("Trajectory.t must be strictly increasing")
+        bad = set(self.contact) - set(CONTACT_MODES)
+        if bad:
+            raise ValueError(f"Trajectory.contact has unknown modes {sorted(bad)}")
+        object.__setattr__(self, "events", tuple(self.events))
+        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def theta(self) -> Array:
+        """Orientation, deg (continuous)."""
+        return self.pose[:, 2]
+
+    @property
+    def in_contact(self) -> NDArray[np.bool_]:
+        return self.contact != "none"
+
+    def to_dataframe(self):
+        """The rows as a pandas DataFrame with the contract's CSV columns."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            {
+                "t": self.t,
+                "finger_x": self.finger[:, 0],
+                "finger_y": self.finger[:, 1],
+                "x": self.pose[:, 0],
+                "y": self.pose[:, 1],
+                "theta": self.pose[:, 2],
+                "u": self.u,
+                "s": self.s,
+                "contact": self.contact.astype(str),
+                "normal_force": self.normal_force,
+            }
+        )
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write the contract's CSV atomically (the file appears whole or not at all)."""
+        text = self.to_dataframe().to_csv(index=False, float_format="%.12g", na_rep="")
+        atomic_write_text(Path(path), text)
+
+    def events_of(self, kind: str) -> list[Event]:
+        return [e for e in self.events if e.kind == kind]
+
+    def summary(self) -> dict[str, Any]:
+        """A few end-of-push figures, for logs."""
+        return {
+            "backend": self.backend,
+            "scenario": self.scenario,
+            "t_end": float(self.t[-1]),
+            "u_end": float(self.u[-1]) if math.isfinite(self.u[-1]) else None,
+            "theta_end_deg": float(self.pose[-1, 2]),
+            "events": [(e.t, e.kind) for e in self.events],
+        }
