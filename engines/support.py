@@ -1,11 +1,15 @@
 """Distributed support points that carry an object's weight in the engine backends.
 
-Uniform pressure over the footprint is approximated by N weighted points: the outline is
-cut into a fan of triangles about the centroid, and each fan triangle into k^2 congruent
-sub-triangles, with k chosen so every sub-triangle has about the same area. Each point
-sits at a sub-triangle's centroid and carries its area as weight. The points' centroid is
-exactly the shape's, their polar moment converges to the shape's as O(1/N), and a
-friction integral over them converges to the area integral as N grows.
+Uniform pressure over the footprint is approximated by N weighted points, each at the
+centroid of a small cell of the footprint and carrying the cell's area as weight:
+
+* a polygon is cut into a fan of triangles about the centroid, and each fan triangle into
+  k^2 congruent sub-triangles, with k chosen so every cell has about the same area;
+* an ellipse is the affine image of the unit disc cut into rings of equal width, each ring
+  into sectors of about the same area (so cells are near-square).
+
+The points' centroid is exactly the shape's, and a friction integral over them is a
+midpoint rule of the area integral: its error falls as O(1/N) as N grows.
 """
 
 from __future__ import annotations
@@ -48,6 +52,8 @@ def support_points(shape: ObjectShape, n: int) -> tuple[Array, Array]:
     """
     if n < 1:
         raise ValueError("need at least one support point")
+    if isinstance(shape, EllipseShape):
+        return _ellipse_support(shape, n)
     outline = engine_outline(shape)
     nxt = np.roll(outline, -1, axis=0)
     areas = 0.5 * (outline[:, 0] * nxt[:, 1] - outline[:, 1] * nxt[:, 0])
@@ -73,3 +79,22 @@ def support_points(shape: ObjectShape, n: int) -> tuple[Array, Array]:
     # remove the (tiny, polygonisation-free) centroid offset of the discrete set
     points = points - weights @ points
     return points, weights
+
+
+def _ellipse_support(shape: EllipseShape, n: int) -> tuple[Array, Array]:
+    rings = max(1, round(math.sqrt(n / math.pi)))
+    pts: list[Array] = []
+    wts: list[Array] = []
+    for j in range(rings):
+        r0, r1 = j / rings, (j + 1) / rings
+        m = max(1, round((2 * j + 1) * n / rings**2))
+        half = math.pi / m
+        # centroid radius of an annular sector of angle 2 * half
+        rc = (2.0 / 3.0) * (r1**3 - r0**3) / (r1**2 - r0**2) * math.sin(half) / half
+        phi = (np.arange(m) + 0.5) * 2 * half + j * 0.5 * half  # stagger the rings
+        pts.append(np.stack([shape.a * rc * np.cos(phi), shape.b * rc * np.sin(phi)], axis=1))
+        wts.append(np.full(m, (r1**2 - r0**2) * half))
+    points = np.vstack(pts)
+    weights = np.concatenate(wts)
+    weights = weights / weights.sum()
+    return points - weights @ points, weights
