@@ -34,9 +34,9 @@ _EVENT_NAMES = {
 
 
 def _mode_label(code: int) -> str:
-    mode, k = divmod(int(code), 100000)
+    mode, k1 = divmod(int(code), 100000)
     name = _MODE_NAMES.get(mode, "?")
-    return name if mode in (2, 3) else f"{name} {k}"
+    return name if mode in (2, 3) else f"{name} {k1 - 1}"
 
 
 def _overlaps(model: PushModel, finger_xy: np.ndarray, pose: np.ndarray) -> bool:

@@ -303,8 +303,8 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
         if n_ev < _MAX_EVENTS:
             ev_t[n_ev] = t
             ev_kind[n_ev] = kind
-            ev_from[n_ev] = old_mode * 100000 + old_k
-            ev_to[n_ev] = mode * 100000 + k
+            ev_from[n_ev] = old_mode * 100000 + old_k + 1
+            ev_to[n_ev] = mode * 100000 + k + 1
             n_ev += 1
         if stopped:
             break

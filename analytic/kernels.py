@@ -292,13 +292,15 @@ def initial_accelerations(y0, mode, k, model):
     n1 /= math.sqrt(np.sum(n1 * n1))
     n2 = np.array([cn[1] * n1[2] - cn[2] * n1[1], cn[2] * n1[0] - cn[0] * n1[2], cn[0] * n1[1] - cn[1] * n1[0]])
     scale = math.sqrt(z[0] * z[0] + z[1] * z[1] + eta2 * z[2] * z[2]) + 1e-300
+    # gradient terms are of size |z| and mu g: converge to rounding of those
+    gtol = 1e-12 * (scale + mug_a * model[5][3].sum())
     iters = -1
     if mug_a > 0.0:
         psi, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
         for it in range(100):
             gr = np.array([g0 * n1[0] + g1 * n1[1] + g2 * n1[2], g0 * n2[0] + g1 * n2[1] + g2 * n2[2]])
             gnorm = math.hypot(gr[0], gr[1])
-            if gnorm <= 1e-13 * scale:
+            if gnorm <= gtol:
                 iters = it
                 break
             # Hessian in the plane by central differences of the gradient
@@ -326,16 +328,27 @@ def initial_accelerations(y0, mode, k, model):
             if slope >= 0.0:  # not a descent direction: fall back to the gradient
                 step = -(gr[0] * n1 + gr[1] * n2)
                 slope = -(gr[0] * gr[0] + gr[1] * gr[1])
+            # Armijo backtracking on Psi; when the predicted decrease is below Psi's rounding
+            # (the quadratic end game) the full step is taken if it reduces the gradient
             tstep = 1.0
             accepted = False
             for _ in range(60):
                 zn = z + tstep * step
                 psin, q0, q1, q2 = _gauss_objective(zn, model, theta, mug_a)
-                if psin <= psi + 1e-4 * tstep * slope or tstep * math.sqrt(np.sum(step * step)) < 1e-15 * scale:
+                if psin <= psi + 1e-4 * tstep * slope:
                     accepted = True
+                    break
+                if -tstep * slope < 1e-13 * abs(psi):
+                    zn = z + step
+                    psin, q0, q1, q2 = _gauss_objective(zn, model, theta, mug_a)
+                    gn0 = q0 * n1[0] + q1 * n1[1] + q2 * n1[2]
+                    gn1 = q0 * n2[0] + q1 * n2[1] + q2 * n2[2]
+                    accepted = math.hypot(gn0, gn1) < gnorm
                     break
                 tstep *= 0.5
             if not accepted:
+                if gnorm <= 1e3 * gtol:  # stagnated at rounding level
+                    iters = it
                 break
             z = zn
             psi, g0, g1, g2 = psin, q0, q1, q2
