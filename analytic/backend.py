@@ -6,7 +6,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-
 from pushpose.analytic.integrator import (
     EV_CONTACT_LOST,
     EV_EDGE_TO_VERTEX,
@@ -16,6 +15,7 @@ from pushpose.analytic.integrator import (
 )
 from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.solve import PushSolution, solve_push
+
 from pushpose.geometry import EllipseShape, rot
 from pushpose.scenario import Scenario
 from pushpose.simulator import PushSimulator, Setting
@@ -72,9 +72,12 @@ def solution_to_trajectory(sol: PushSolution, backend: str = "analytic") -> Traj
             if _overlaps(model, finger_xy[i], Y[i, :3]):
                 n = int(i)
                 events.append(
-                    Event(float(sol.t[i]), "recontact",
-                          "the finger reached the object again; impacts are not modelled, the "
-                          "trajectory ends here")
+                    Event(
+                        float(sol.t[i]),
+                        "recontact",
+                        "the finger reached the object again; impacts are not modelled, the "
+                        "trajectory ends here",
+                    )
                 )
                 break
     Y, modes, lams, t = Y[:n], modes[:n], lams[:n], sol.t[:n]
@@ -118,14 +121,28 @@ class AnalyticSimulator(PushSimulator):
 
     name = "analytic"
     settings = (
-        Setting("rtol", 1e-8, "", "relative error tolerance of the integrator, per state component", minimum=1e-14),
-        Setting("atol", 1e-10, "m, rad, m/s, rad/s", "absolute error tolerance of the integrator", minimum=1e-16),
-        Setting("formulation", "paper", "",
-                "'paper': eqs. (10) and (13), with the multiplier form near the degenerate case; "
-                "'multiplier': Newton-Euler with the contact multiplier everywhere",
-                choices=("paper", "multiplier")),
+        Setting(
+            "rtol", 1e-8, "", "relative error tolerance of the integrator, per state component", minimum=1e-14
+        ),
+        Setting(
+            "atol", 1e-10, "m, rad, m/s, rad/s", "absolute error tolerance of the integrator", minimum=1e-16
+        ),
+        Setting(
+            "formulation",
+            "paper",
+            "",
+            "'paper': eqs. (10) and (13), with the multiplier form near the degenerate case; "
+            "'multiplier': Newton-Euler with the contact multiplier everywhere",
+            choices=("paper", "multiplier"),
+        ),
         Setting("max_step", 0.05, "s", "largest integrator step", minimum=1e-9),
-        Setting("start_delay", 1e-9, "s", "time at which the integration is seeded from the start-from-rest accelerations", minimum=0.0),
+        Setting(
+            "start_delay",
+            1e-9,
+            "s",
+            "time at which the integration is seeded from the start-from-rest accelerations",
+            minimum=0.0,
+        ),
         Setting("max_steps", 200000, "", "integrator step limit (a failure beyond it)", minimum=1),
     )
 

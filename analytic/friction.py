@@ -91,9 +91,7 @@ def friction_data(shape: ObjectShape) -> FrictionData:
             p = l1[..., None] * a_vec + l2[..., None] * b_vec
             pts.append(p.reshape(-1, 2))
             wts.append((wxy * xi * det).reshape(-1))
-        return FrictionData(
-            OBJ_POLYGON, v, np.vstack(pts), np.concatenate(wts), shape.radius(), px, pw
-        )
+        return FrictionData(OBJ_POLYGON, v, np.vstack(pts), np.concatenate(wts), shape.radius(), px, pw)
     if isinstance(shape, EllipseShape):
         # polar rule on the unit disc mapped to the ellipse: Gauss in r, trapezoid in angle
         n_phi = 4 * AREA_ORDER
@@ -267,7 +265,15 @@ def friction_integrals(
     """
     d = shape if isinstance(shape, FrictionData) else friction_data(shape)
     fx, fy, tq, ph = friction_kernel(
-        d.kind, d.verts, d.area_pts, d.area_w, d.radius, d.gl_x, d.gl_w,
-        float(vb[0]), float(vb[1]), float(omega),
+        d.kind,
+        d.verts,
+        d.area_pts,
+        d.area_w,
+        d.radius,
+        d.gl_x,
+        d.gl_w,
+        float(vb[0]),
+        float(vb[1]),
+        float(omega),
     )
     return np.array([fx, fy]), float(tq), float(ph)

@@ -22,9 +22,8 @@ import math
 
 import numpy as np
 from numba import njit
-from scipy.integrate._ivp.rk import RK45
-
 from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, VERTEX, contact_rhs, finger_curve
+from scipy.integrate._ivp.rk import RK45
 
 __all__ = ["EV_CONTACT_LOST", "EV_EDGE_TO_VERTEX", "EV_OFF_END", "EV_REST", "EV_VERTEX_TO_EDGE", "integrate"]
 
@@ -64,7 +63,7 @@ def _dense(y_old, h, K, x, out):
 @njit(cache=True)
 def _events(t, y, mode, k, model, form, lam, line_half, g):
     """Event function values g (4,) for the current mode; inactive entries are +1."""
-    fkind, fp, okind, verts, S, fr, eta2 = model[0], model[1], model[2], model[3], model[4], model[5], model[6]
+    fkind, fp, verts, S, eta2 = model[0], model[1], model[3], model[4], model[6]
     for i in range(4):
         g[i] = 1.0
     if mode == FREE:
@@ -195,7 +194,7 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
                 break
             continue
         if err > 1.0:
-            h *= max(0.2, 0.9 * err ** -0.2)
+            h *= max(0.2, 0.9 * err**-0.2)
             continue
         # accepted: events over the step
         _events(t + h, ynew, mode, k, model, form, lam_new, line_half, g_new)
@@ -331,5 +330,18 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
             lams[n_fill] = 0.0
             n_fill += 1
     _ = SMOOTH
-    return (Y, modes, ks, lams, n_fill, ev_t[:n_ev], ev_kind[:n_ev], ev_from[:n_ev], ev_to[:n_ev],
-            n_ev, status, steps, nrhs)
+    return (
+        Y,
+        modes,
+        ks,
+        lams,
+        n_fill,
+        ev_t[:n_ev],
+        ev_kind[:n_ev],
+        ev_from[:n_ev],
+        ev_to[:n_ev],
+        n_ev,
+        status,
+        steps,
+        nrhs,
+    )

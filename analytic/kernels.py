@@ -29,7 +29,6 @@ import math
 
 import numpy as np
 from numba import njit
-
 from pushpose.analytic.friction import friction_kernel
 
 EDGE = 0
@@ -81,10 +80,14 @@ def finger_curve(fkind, fp, u):
         l2x, l2y = 0.0, 0.0
         nx, ny = 0.0, 1.0
     return (
-        c * lx - s * ly, s * lx + c * ly,
-        c * l1x - s * l1y, s * l1x + c * l1y,
-        c * l2x - s * l2y, s * l2x + c * l2y,
-        c * nx - s * ny, s * nx + c * ny,
+        c * lx - s * ly,
+        s * lx + c * ly,
+        c * l1x - s * l1y,
+        s * l1x + c * l1y,
+        c * l2x - s * l2y,
+        s * l2x + c * l2y,
+        c * nx - s * ny,
+        s * nx + c * ny,
     )
 
 
@@ -209,8 +212,7 @@ def contact_rhs(t, y, mode, k, model, form, out):
     b = (
         udot * (a2x * dvy - a2y * dvx)
         + (a1x * afy - a1y * afx)
-        - (udot * (a2x * rx + a2y * ry) + a1x * (-w * ry + t1x * sdot) + a1y * (w * rx + t1y * sdot))
-        * w
+        - (udot * (a2x * rx + a2y * ry) + a1x * (-w * ry + t1x * sdot) + a1y * (w * rx + t1y * sdot)) * w
     )
     beta_dot = rx * tx + ry * ty  # beta_hat' . beta, the paper's degenerate denominator
     if form == FORM_PAPER and abs(beta_dot) > PAPER_SWITCH * math.sqrt(eta2):
@@ -269,7 +271,7 @@ def initial_accelerations(y0, mode, k, model):
     paper's fixed point (16)-(18). Solved by damped Newton in the plane (2 unknowns).
     ``iterations`` is negative when Newton did not converge.
     """
-    fkind, fp, okind, verts, S, fr, eta2, mug_a, breaks, acc, p0, v0 = model
+    fkind, fp, okind, verts, S, _fr, eta2, mug_a, _breaks, acc, _p0, _v0 = model
     theta = y0[2]
     _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y0[6])
     bx, by, _, _, _, _ = object_curve(okind, verts, S, mode, k, y0[7])
@@ -290,7 +292,9 @@ def initial_accelerations(y0, mode, k, model):
     e = np.array([1.0, 0.0, 0.0]) if abs(cn[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     n1 = e - np.sum(e * cn) * cn
     n1 /= math.sqrt(np.sum(n1 * n1))
-    n2 = np.array([cn[1] * n1[2] - cn[2] * n1[1], cn[2] * n1[0] - cn[0] * n1[2], cn[0] * n1[1] - cn[1] * n1[0]])
+    n2 = np.array(
+        [cn[1] * n1[2] - cn[2] * n1[1], cn[2] * n1[0] - cn[0] * n1[2], cn[0] * n1[1] - cn[1] * n1[0]]
+    )
     scale = math.sqrt(z[0] * z[0] + z[1] * z[1] + eta2 * z[2] * z[2]) + 1e-300
     # gradient terms are of size |z| and mu g: converge to rounding of those
     gtol = 1e-12 * (scale + mug_a * model[5][3].sum())

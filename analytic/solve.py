@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from pushpose.analytic.integrator import integrate
 from pushpose.analytic.kernels import FORM_MULTIPLIER, FORM_PAPER, initial_accelerations
 from pushpose.analytic.model import PushModel
+
 from pushpose.errors import BackendError
 
 __all__ = ["PushSolution", "output_grid", "solve_push"]
@@ -76,8 +76,18 @@ def solve_push(
     y[2] += 0.5 * wdot * d * d
     y[3:6] = (ax * d, ay * d, wdot * d)
     (Y, modes, ks, lams, n_fill, ev_t, ev_kind, ev_from, ev_to, _n_ev, status, steps, nrhs) = integrate(
-        arrays, _FORMS[formulation], y, model.mode0, model.k0, d, grid, rtol, atol, max_step,
-        model.line_half_length, max_steps,
+        arrays,
+        _FORMS[formulation],
+        y,
+        model.mode0,
+        model.k0,
+        d,
+        grid,
+        rtol,
+        atol,
+        max_step,
+        model.line_half_length,
+        max_steps,
     )
     if status != 0:
         why = {1: "step limit reached", 2: "non-finite state", 3: "step size underflow"}[int(status)]
@@ -90,6 +100,17 @@ def solve_push(
     lams[0] = lam0
     n = max(int(n_fill), 1)
     return PushSolution(
-        model, grid[:n], Y[:n], modes[:n], ks[:n], lams[:n], ev_t, ev_kind, ev_from, ev_to,
-        int(steps), int(nrhs), (float(ax), float(ay), float(wdot)),
+        model,
+        grid[:n],
+        Y[:n],
+        modes[:n],
+        ks[:n],
+        lams[:n],
+        ev_t,
+        ev_kind,
+        ev_from,
+        ev_to,
+        int(steps),
+        int(nrhs),
+        (float(ax), float(ay), float(wdot)),
     )

@@ -11,7 +11,8 @@ import argparse
 import json
 import os
 import sys
-from collections.abc import Callable, Sequence
+import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from pushpose.errors import BackendError, BackendUnavailable, ScenarioError
@@ -74,6 +75,83 @@ def _cmd_backends(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pushpose.runner import run_scenarios
+
+    t0 = time.perf_counter()
+    res = run_scenarios(
+        args.scenarios,
+        args.backends,
+        args.out,
+        force=args.force,
+        workers=args.workers,
+        progress=not args.quiet,
+        report=not args.no_report,
+        command=" ".join(sys.argv),
+    )
+    m = res.metrics
+    ok = int(m["within_tolerance"].sum()) if len(m) else 0
+    failed = int((m["status"] != "ok").sum()) if len(m) else 0
+    print(
+        f"{res.computed} pushes computed, {res.reused} reused in {time.perf_counter() - t0:.1f} s; "
+        f"{ok}/{len(m)} engine samples within tolerance, {failed} failed -> {res.out_dir}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _cmd_regress(args: argparse.Namespace) -> int:
+    import tempfile
+
+    import pandas as pd
+
+    from pushpose.regress import baseline_payload, check_baseline, check_gate, load_metrics, write_junit
+    from pushpose.runner import run_scenarios
+
+    files = [t for t in args.targets if not Path(t).is_dir()]
+    dirs = [Path(t) for t in args.targets if Path(t).is_dir()]
+    tables = [load_metrics(d) for d in dirs]
+    if files:
+        if args.out:
+            res = run_scenarios(files, args.backends, args.out, progress=not args.quiet)
+            tables.append(res.metrics)
+        else:
+            with tempfile.TemporaryDirectory(prefix="pushpose-regress-") as tmp:
+                res = run_scenarios(files, args.backends, tmp, progress=not args.quiet, report=False)
+                tables.append(res.metrics)
+    metrics = pd.concat(tables, ignore_index=True)
+    failures, gated, skipped = check_gate(metrics)
+    notes: list[str] = []
+    if args.baseline and not args.update_baseline:
+        more, notes = check_baseline(metrics, Path(args.baseline), args.drift)
+        failures += more
+    for f in failures:
+        print(f.line())
+    for n in notes:
+        print(n)
+    if args.junit:
+        write_junit(Path(args.junit), metrics, failures)
+    if args.update_baseline:
+        if not args.baseline:
+            raise ScenarioError("--update-baseline needs --baseline FILE", key="--baseline")
+        from pushpose.atomic import atomic_write_text
+
+        atomic_write_text(
+            Path(args.baseline), json.dumps(baseline_payload(metrics, args.drift), indent=1) + "\n"
+        )
+        print(f"baseline recorded: {args.baseline}")
+    n_bad = len({(f.scenario, f.sample, f.backend) for f in failures})
+    print(f"gate: {max(gated - n_bad, 0)} passed, {n_bad} failed, {skipped} skipped")
+    return 1 if failures else 0
+
+
+def _cmd_example(args: argparse.Namespace) -> int:
+    from importlib import resources
+
+    print(resources.files("pushpose").joinpath("example_scenario.toml").read_text(encoding="utf-8"), end="")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = _Parser(prog="pushpose", description="Validation harness for planar pushing physics.")
@@ -90,13 +168,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_backends)
 
-    for register in _EXTRA_COMMANDS:
-        register(sub)
+    p = sub.add_parser("run", help="run scenarios on backends and write the comparison report")
+    p.add_argument("scenarios", nargs="+", help="scenario TOML files")
+    p.add_argument(
+        "--backend", action="append", dest="backends", help="backend (repeat; default: all installed)"
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--force", action="store_true", help="recompute samples finished by an earlier run")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--no-report", action="store_true", help="write the tables only, not index.html")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("regress", help="check agreement against tolerances (and a baseline)")
+    p.add_argument("targets", nargs="+", help="scenario TOML files to run, or finished run folders")
+    p.add_argument(
+        "--backend", action="append", dest="backends", help="backend (repeat; default: all installed)"
+    )
+    p.add_argument("--out", default=None, help="where to run scenario files (default: a temporary folder)")
+    p.add_argument("--junit", default=None, help="write JUnit XML here")
+    p.add_argument("--baseline", default=None, help="baseline JSON to compare the metrics with")
+    p.add_argument("--update-baseline", action="store_true", help="record the metrics as the new baseline")
+    p.add_argument("--drift", type=float, default=0.5, help="allowed fractional growth over the baseline")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_regress)
+
+    p = sub.add_parser("example", help="print a commented example scenario")
+    p.set_defaults(func=_cmd_example)
     return parser
-
-
-#: Subcommand registrars added by other modules: each takes the subparsers object.
-_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
 
 
 def main(argv: Sequence[str] | None = None) -> int:

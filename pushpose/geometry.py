@@ -174,11 +174,10 @@ class PolygonShape(ObjectShape):
         if np.any(turn <= 1e-12):
             i = int((np.argmin(turn) + 1) % n)
             what = "collinear with its neighbours" if abs(turn.min()) <= 1e-12 else "a reflex vertex"
-            raise ScenarioError(
-                f"polygon is not strictly convex: vertex {i} is {what}", file=file, key=key
-            )
-        angles = np.arctan2(turn, (edges * np.roll(edges, -1, axis=0)).sum(1)
-                            / (lengths * np.roll(lengths, -1)))
+            raise ScenarioError(f"polygon is not strictly convex: vertex {i} is {what}", file=file, key=key)
+        angles = np.arctan2(
+            turn, (edges * np.roll(edges, -1, axis=0)).sum(1) / (lengths * np.roll(lengths, -1))
+        )
         if abs(angles.sum() - 2 * math.pi) > 1e-6:
             raise ScenarioError("polygon is self-intersecting", file=file, key=key)
         return cls(vertices=v)

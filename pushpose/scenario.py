@@ -138,14 +138,10 @@ class Scenario:
             "contact": "contact",
         }
         if table not in mapping or "." in key:
-            raise ScenarioError(
-                f"cannot vary '{dotted_key}'", file=self.source, key="sweep.parameter"
-            )
+            raise ScenarioError(f"cannot vary '{dotted_key}'", file=self.source, key="sweep.parameter")
         sub = getattr(self, mapping[table])
         if key not in {f.name for f in dataclasses.fields(sub)}:
-            raise ScenarioError(
-                f"unknown field '{dotted_key}'", file=self.source, key="sweep.parameter"
-            )
+            raise ScenarioError(f"unknown field '{dotted_key}'", file=self.source, key="sweep.parameter")
         return dataclasses.replace(self, **{mapping[table]: dataclasses.replace(sub, **{key: value})})
 
     def samples(self) -> list[tuple[float | None, Scenario]]:
@@ -364,8 +360,18 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
 
     r = _Reader(source)
     top = {
-        "name", "description", "object", "finger", "plane", "contact", "start", "motion",
-        "output", "sweep", "tolerance", "backends",
+        "name",
+        "description",
+        "object",
+        "finger",
+        "plane",
+        "contact",
+        "start",
+        "motion",
+        "output",
+        "sweep",
+        "tolerance",
+        "backends",
     }
     r.check_keys(data, "", top)
     name = r.string(data, "", "name")

@@ -64,9 +64,7 @@ class Setting:
             if not math.isfinite(float(value)):
                 raise ScenarioError(f"must be finite, got {value!r}", file=file, key=where)
             if self.minimum is not None and value < self.minimum:
-                raise ScenarioError(
-                    f"must be >= {self.minimum:g}, got {value!r}", file=file, key=where
-                )
+                raise ScenarioError(f"must be >= {self.minimum:g}, got {value!r}", file=file, key=where)
             return kind(value)
         if kind is str:
             if not isinstance(value, str):

@@ -70,8 +70,13 @@ class Trajectory:
     def __post_init__(self) -> None:
         n = len(np.asarray(self.t))
         shapes = {
-            "t": (n,), "finger": (n, 2), "pose": (n, 3), "u": (n,), "s": (n,),
-            "contact": (n,), "normal_force": (n,),
+            "t": (n,),
+            "finger": (n, 2),
+            "pose": (n, 3),
+            "u": (n,),
+            "s": (n,),
+            "contact": (n,),
+            "normal_force": (n,),
         }
         for name, shape in shapes.items():
             arr = _frozen(getattr(self, name), dtype=object if name == "contact" else float)

@@ -10,9 +10,6 @@ import math
 import numpy as np
 import pytest
 from conftest import bundled, with_plane_mu
-from scipy.integrate import simpson
-
-import pushpose
 from pushpose.analytic.friction import friction_integrals
 from pushpose.analytic.kernels import (
     EDGE,
@@ -29,8 +26,11 @@ from pushpose.analytic.kernels import (
 )
 from pushpose.analytic.model import build_model
 from pushpose.analytic.solve import solve_push
+from scipy.integrate import simpson
+
+import pushpose
 from pushpose.geometry import EllipseShape, rot
-from pushpose.scenario import FingerSpec, MotionSegment, ObjectSpec, StartSpec
+from pushpose.scenario import MotionSegment, ObjectSpec, StartSpec
 
 PAIRS = ["figure5-triangle", "hexagon", "ellipse-ellipse", "line-ellipse", "disc-ellipse"]
 
@@ -57,7 +57,7 @@ def _random_state(model, rng, mode, k):
         y[7] += rng.normal(0, 0.3)
     elif mode == EDGE:
         y[7] = rng.uniform(model.shape.S[k], model.shape.S[k + 1])
-    (fkind, fp, okind, verts, S, *_r) = model.arrays
+    (_fkind, _fp, okind, verts, S, *_r) = model.arrays
     _, _, b1x, b1y, _, _ = object_curve(okind, verts, S, mode, k, y[7])
     if model.finger.kind == "line":
         y[6] += rng.normal(0, 0.01)
@@ -110,14 +110,13 @@ def test_degenerate_case_is_the_papers_14_and_15():
     contact constraint (12)."""
     sc = dataclasses.replace(bundled("hexagon"), object=_square(), start=StartSpec(s0=0.04, u0=90.0))
     model = build_model(sc)
-    (fkind, fp, okind, verts, S, fr, eta2, mug_a, *_rest) = model.arrays
+    (_fkind, _fp, okind, verts, S, _fr, eta2, mug_a, *_rest) = model.arrays
     rng = np.random.default_rng(2)
     out = np.zeros(8)
     for _ in range(50):
         y = model.y0.copy()
         y[3:5] = rng.normal(0, 0.1, 2)
         y[5] = rng.normal(0, 1.0)
-        _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y[6])
         bx, by, b1x, b1y, _, _ = object_curve(okind, verts, S, EDGE, model.k0, y[7])
         assert bx * b1x + by * b1y == 0.0  # exactly degenerate
         contact_rhs(0.3, y, EDGE, model.k0, model.arrays, FORM_PAPER, out)
@@ -147,7 +146,10 @@ def test_motion_does_not_depend_on_mass(name):
         (_square(), StartSpec(s0=0.04, u0=90.0)),  # midpoint of the bottom edge
         # the end of the minor axis, (0, -b): pushing broadside is stable (at the end of the
         # major axis it is unstable, and rounding grows into a turn)
-        (ObjectSpec(shape="ellipse", semi_axes=(0.05, 0.03)), StartSpec(s0=0.75 * EllipseShape(0.05, 0.03).perimeter, u0=90.0)),
+        (
+            ObjectSpec(shape="ellipse", semi_axes=(0.05, 0.03)),
+            StartSpec(s0=0.75 * EllipseShape(0.05, 0.03).perimeter, u0=90.0),
+        ),
     ],
     ids=["square-edge-midpoint", "ellipse-minor-axis"],
 )
@@ -200,7 +202,9 @@ def test_default_accuracy_is_better_than_1e_4_degrees(name):
     default = pushpose.simulate(sc, "analytic")
     tight = pushpose.simulate(sc, "analytic", rtol=1e-12, atol=1e-14)
     assert len(default) == len(tight)
-    assert np.nanmax(np.abs(default.u - tight.u)) < 1e-4 * (1 if sc.finger.shape != "line" else math.radians(1) * 0.01)
+    assert np.nanmax(np.abs(default.u - tight.u)) < 1e-4 * (
+        1 if sc.finger.shape != "line" else math.radians(1) * 0.01
+    )
     assert np.abs(default.theta - tight.theta).max() < 1e-4
 
 
@@ -215,7 +219,7 @@ def test_initial_accelerations_solve_the_papers_fixed_point(name, s_shift):
     model = build_model(sc, s0=s0)
     ax, ay, wdot, lam, iters = initial_accelerations(model.y0, model.mode0, model.k0, model.arrays)
     assert iters >= 0 and lam > 0
-    (fkind, fp, okind, verts, S, fr, eta2, mug_a, *_r) = model.arrays
+    (fkind, fp, okind, verts, S, _fr, eta2, mug_a, *_r) = model.arrays
     _, _, a1x, a1y, _, _, _, _ = finger_curve(fkind, fp, model.y0[6])
     bx, by, b1x, b1y, _, _ = object_curve(okind, verts, S, model.mode0, model.k0, model.y0[7])
     R = rot(model.y0[2])
@@ -232,7 +236,11 @@ def test_initial_accelerations_solve_the_papers_fixed_point(name, s_shift):
     force = -mug_a * (R @ fint)
     torque = -mug_a * tint
     beta_dot = r @ tangent
-    rhs = eta2 * wdot * np.array([-tangent[1], tangent[0]]) + beta_dot * force - torque * np.array([-tangent[1], tangent[0]])
+    rhs = (
+        eta2 * wdot * np.array([-tangent[1], tangent[0]])
+        + beta_dot * force
+        - torque * np.array([-tangent[1], tangent[0]])
+    )
     np.testing.assert_allclose(a0 * beta_dot, rhs, atol=1e-10 * (np.abs(af).max() + mug_a * shape.area))
     # it is the minimum of Psi on the constraint plane
     z = np.array([ax, ay, wdot])
@@ -248,9 +256,13 @@ def test_initial_accelerations_solve_the_papers_fixed_point(name, s_shift):
 
 def test_degenerate_start_has_no_initial_rotation():
     """Through the centroid the paper's 2.3 gives wdot0 = 0 and a0 = a_f - (a_f.t / alpha'.t) alpha'."""
-    sc = dataclasses.replace(bundled("figure5-triangle"), sweep=None, start=StartSpec(s0=0.12 - 0.12 + 0.05333333333333333, u0=90.0))
+    sc = dataclasses.replace(
+        bundled("figure5-triangle"),
+        sweep=None,
+        start=StartSpec(s0=0.12 - 0.12 + 0.05333333333333333, u0=90.0),
+    )
     model = build_model(sc)
-    ax, ay, wdot, lam, _ = initial_accelerations(model.y0, model.mode0, model.k0, model.arrays)
+    ax, ay, wdot, _lam, _ = initial_accelerations(model.y0, model.mode0, model.k0, model.arrays)
     assert abs(wdot) < 1e-12
     np.testing.assert_allclose([ax, ay], model.motion.acc[0], atol=1e-14)
 
@@ -276,7 +288,9 @@ def test_contact_is_lost_when_the_finger_decelerates_and_the_object_slides_to_re
     mug = sc.plane.mu * sc.plane.g
     t_stop = t_lost + v_lost / mug
     moving = after & (tr.t < t_stop)
-    y_expected = tr.pose[0, 1] + 0.5 * 0.4 * 0.5**2 + v_lost * (tr.t - t_lost) - 0.5 * mug * (tr.t - t_lost) ** 2
+    y_expected = (
+        tr.pose[0, 1] + 0.5 * 0.4 * 0.5**2 + v_lost * (tr.t - t_lost) - 0.5 * mug * (tr.t - t_lost) ** 2
+    )
     np.testing.assert_allclose(tr.pose[moving, 1], y_expected[moving], atol=1e-9)
     assert "at_rest" in kinds
     rest = tr.events[kinds.index("at_rest")].t

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 import pytest
-
 from pushpose.analytic.friction import FAR_FIELD, friction_data, friction_integrals
+
 from pushpose.geometry import EllipseShape, PolygonShape
 
 TRI = PolygonShape.from_listed(np.array([[0.0, 0.0], [0.12, 0.0], [0.04, 0.09]]))
@@ -103,7 +103,9 @@ def test_square_spinning_about_its_centre():
     sq = PolygonShape.from_listed(np.array([[0, 0], [a, 0], [a, a], [0, a]]))
     for w in (1.0, -2.5):
         f, t, _ = friction_integrals(sq, np.zeros(2), w)
-        assert t / sq.area == pytest.approx(math.copysign(a * (math.sqrt(2) + math.asinh(1)) / 6, w), rel=1e-12)
+        assert t / sq.area == pytest.approx(
+            math.copysign(a * (math.sqrt(2) + math.asinh(1)) / 6, w), rel=1e-12
+        )
         np.testing.assert_allclose(f, 0.0, atol=1e-15)
 
 

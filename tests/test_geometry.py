@@ -6,17 +6,16 @@ import math
 
 import numpy as np
 import pytest
-from scipy import integrate
-
 from pushpose.analytic.kernels import finger_curve, object_curve
 from pushpose.analytic.model import build_model, finger_params
+from scipy import integrate
+
 from pushpose.geometry import (
     DiscFinger,
     EllipseFinger,
     EllipseShape,
     LineFinger,
     PolygonShape,
-    initial_pose,
     rot,
 )
 
@@ -58,8 +57,14 @@ def test_polygon_boundary_parameter_and_normals():
 @pytest.mark.parametrize("a,b", [(0.06, 0.035), (0.02, 0.05), (0.04, 0.04)])
 def test_ellipse_arc_length(a, b):
     e = EllipseShape(a, b)
-    exact, _ = integrate.quad(lambda t: math.hypot(a * math.sin(t), b * math.cos(t)), 0, 2 * math.pi,
-                              epsabs=1e-14, epsrel=1e-13, limit=200)
+    exact, _ = integrate.quad(
+        lambda t: math.hypot(a * math.sin(t), b * math.cos(t)),
+        0,
+        2 * math.pi,
+        epsabs=1e-14,
+        epsrel=1e-13,
+        limit=200,
+    )
     assert e.perimeter == pytest.approx(exact, rel=1e-12)
     for t in (0.3, 1.9, 4.0):
         st, _ = integrate.quad(lambda x: math.hypot(a * math.sin(x), b * math.cos(x)), 0, t, epsabs=1e-16)
@@ -75,7 +80,11 @@ def test_ellipse_arc_length(a, b):
 
 @pytest.mark.parametrize(
     "finger",
-    [DiscFinger(angle=0.3, radius=0.012), EllipseFinger(angle=-0.7, a=0.02, b=0.01), LineFinger(angle=0.4, length=0.1)],
+    [
+        DiscFinger(angle=0.3, radius=0.012),
+        EllipseFinger(angle=-0.7, a=0.02, b=0.01),
+        LineFinger(angle=0.4, length=0.1),
+    ],
     ids=["disc", "ellipse", "line"],
 )
 def test_compiled_finger_curve_matches_geometry_and_derivatives(finger):
@@ -109,7 +118,9 @@ def test_compiled_object_curve_matches_geometry():
         np.testing.assert_allclose([bx, by], e.point(e.arc_length(t)), atol=1e-14)
 
 
-@pytest.mark.parametrize("name", ["figure5-triangle", "hexagon", "ellipse-ellipse", "line-ellipse", "disc-ellipse"])
+@pytest.mark.parametrize(
+    "name", ["figure5-triangle", "hexagon", "ellipse-ellipse", "line-ellipse", "disc-ellipse"]
+)
 def test_initial_pose_touches_with_opposite_normals(name):
     from conftest import bundled
 
@@ -123,8 +134,11 @@ def test_initial_pose_touches_with_opposite_normals(name):
     n_obj = rot(th) @ m.shape.normal(sc.start.s0)
     np.testing.assert_allclose(n_obj, -m.finger.normal(u0), atol=1e-14)
     # no overlap: every finger boundary point lies outside the object (body frame)
-    uu = np.linspace(-m.finger.length / 2, m.finger.length / 2, 2001) if m.finger.kind == "line" \
+    uu = (
+        np.linspace(-m.finger.length / 2, m.finger.length / 2, 2001)
+        if m.finger.kind == "line"
         else np.linspace(0, 2 * np.pi, 2001)
+    )
     body = (m.finger.point(uu) - [x, y]) @ rot(th)
     if m.shape.kind == "ellipse":
         level = (body[:, 0] / m.shape.a) ** 2 + (body[:, 1] / m.shape.b) ** 2
