@@ -135,6 +135,8 @@ def finger_motion(breaks, acc, p0, v0, t):
 @njit(cache=True)
 def support_friction(fr, mug_over_area, theta, vx, vy, w):
     """Per-unit-mass friction force (world) and torque: (fx, fy, tau), m/s^2 and m^2/s^2."""
+    if mug_over_area == 0.0:  # frictionless plane
+        return 0.0, 0.0, 0.0
     c = math.cos(theta)
     s = math.sin(theta)
     vbx = c * vx + s * vy

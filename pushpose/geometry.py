@@ -95,6 +95,12 @@ class ObjectShape:
         """Contact mode name for a contact at s: ``"edge"`` or ``"smooth"``."""
         raise NotImplementedError
 
+    def symmetry_order(self) -> int:
+        """Order k of the shape's rotational symmetry about its centroid: rotating it by
+        360/k deg leaves it unchanged (1: none). Poses differing by such a rotation occupy
+        the same region and cannot be told apart by any push."""
+        raise NotImplementedError
+
     def outline(self, n: int = 200) -> Array:
         """Closed outline in the body frame, shape (m, 2), for drawing and engines."""
         raise NotImplementedError
@@ -213,6 +219,18 @@ class PolygonShape(ObjectShape):
     def mode_at(self, s: float) -> str:
         return "edge"
 
+    def symmetry_order(self) -> int:
+        n = len(self.vertices)
+        tol = 1e-9 * self.radius()
+        for k in range(n, 1, -1):
+            if n % k:
+                continue
+            turned = self.vertices @ rot(2 * math.pi / k).T
+            dist = np.linalg.norm(turned[:, None, :] - self.vertices[None, :, :], axis=-1)
+            if np.all(dist.min(axis=1) <= tol):
+                return k
+        return 1
+
     def outline(self, n: int = 200) -> Array:
         return np.vstack([self.vertices, self.vertices[:1]])
 
@@ -289,6 +307,10 @@ class EllipseShape(ObjectShape):
 
     def mode_at(self, s: float) -> str:
         return "smooth"
+
+    def symmetry_order(self) -> int:
+        # a circle is symmetric under every rotation; 360 stands for "any"
+        return 360 if abs(self.a - self.b) <= 1e-12 * max(self.a, self.b) else 2
 
     def outline(self, n: int = 200) -> Array:
         t = np.linspace(0, 2 * math.pi, n + 1)
