@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+
 from pushpose.analytic.integrator import (
     EV_CONTACT_LOST,
     EV_EDGE_TO_VERTEX,
@@ -15,7 +16,6 @@ from pushpose.analytic.integrator import (
 )
 from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.solve import PushSolution, solve_push
-
 from pushpose.geometry import EllipseShape, rot
 from pushpose.scenario import Scenario
 from pushpose.simulator import PushSimulator, Setting

@@ -1,10 +1,9 @@
 """Many analytic pushes at once: one compiled call over initial contacts s0.
 
 Sensing, its table and the Table 1 reproduction run thousands of pushes that share
-everything but s0. :func:`push_many` sets the initial poses up vectorised and runs the
-start from rest and the integration of every s0 in a compiled loop spread over the cores
-(threads running a compiled loop that releases the GIL); it calls the same kernels as a single push, so there is one copy of
-the physics.
+everything but s0. :func:`push_many` sets the initial poses up vectorised and runs the start
+from rest and the integration of every s0 in compiled loops on threads (the loop releases
+the GIL). It calls the same kernels as a single push: there is one copy of the physics.
 """
 
 from __future__ import annotations
@@ -77,8 +76,27 @@ def initial_states(model: PushModel, s0: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 @njit(cache=True, nogil=True)
-def _run_batch(arrays, form, Y0, modes, ks, t_grid, rtol, atol, h_max, line_half, max_steps, delay,
-               lo, hi, U, TH, X, YY, status):
+def _run_batch(
+    arrays,
+    form,
+    Y0,
+    modes,
+    ks,
+    t_grid,
+    rtol,
+    atol,
+    h_max,
+    line_half,
+    max_steps,
+    delay,
+    lo,
+    hi,
+    U,
+    TH,
+    X,
+    YY,
+    status,
+):
     """Pushes lo..hi-1, written into the output arrays (rows of those indices)."""
     for i in range(lo, hi):
         y0 = Y0[i].copy()
@@ -93,7 +111,9 @@ def _run_batch(arrays, form, Y0, modes, ks, t_grid, rtol, atol, h_max, line_half
         y[3] = ax * delay
         y[4] = ay * delay
         y[5] = wdot * delay
-        res = integrate(arrays, form, y, modes[i], ks[i], delay, t_grid, rtol, atol, h_max, line_half, max_steps)
+        res = integrate(
+            arrays, form, y, modes[i], ks[i], delay, t_grid, rtol, atol, h_max, line_half, max_steps
+        )
         Yo = res[0]
         mo = res[1]
         nfill = res[4]
@@ -136,8 +156,20 @@ def push_many(
     n, m = len(s0), len(t_grid)
     U, TH, X, YY = (np.full((n, m), np.nan) for _ in range(4))
     status = np.zeros(n, dtype=np.int64)
-    args = (model.arrays, _FORMS[formulation], Y0, modes, ks, t_grid, rtol, atol, max_step,
-            model.line_half_length, max_steps, start_delay)
+    args = (
+        model.arrays,
+        _FORMS[formulation],
+        Y0,
+        modes,
+        ks,
+        t_grid,
+        rtol,
+        atol,
+        max_step,
+        model.line_half_length,
+        max_steps,
+        start_delay,
+    )
     outs = (U, TH, X, YY, status)
     n_threads = max(1, min(threads or os.cpu_count() or 1, n // 8 or 1))
     if n_threads == 1:
@@ -146,5 +178,7 @@ def push_many(
         # interleaved chunks balance slow and fast pushes between the threads
         bounds = np.linspace(0, n, 8 * n_threads + 1).astype(int)
         with ThreadPoolExecutor(n_threads) as pool:
-            list(pool.map(lambda k: _run_batch(*args, bounds[k], bounds[k + 1], *outs), range(len(bounds) - 1)))
+            list(
+                pool.map(lambda k: _run_batch(*args, bounds[k], bounds[k + 1], *outs), range(len(bounds) - 1))
+            )
     return BatchResult(s0, t_grid, U, TH, X, YY, status)

@@ -22,8 +22,9 @@ import math
 
 import numpy as np
 from numba import njit
-from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, VERTEX, contact_rhs, finger_curve
 from scipy.integrate._ivp.rk import RK45
+
+from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, VERTEX, contact_rhs, finger_curve
 
 __all__ = ["EV_CONTACT_LOST", "EV_EDGE_TO_VERTEX", "EV_OFF_END", "EV_REST", "EV_VERTEX_TO_EDGE", "integrate"]
 

@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 from numba import njit
+
 from pushpose.analytic.friction import friction_kernel
 
 EDGE = 0

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
 from pushpose.analytic.friction import FrictionData, friction_data
 from pushpose.analytic.kernels import EDGE, FINGER_DISC, FINGER_ELLIPSE, FINGER_LINE, SMOOTH
-
 from pushpose.geometry import (
     EllipseShape,
     Finger,

@@ -88,8 +88,9 @@ POSE_TOLERANCE_M = 5e-4
 POSE_TOLERANCE_DEG = 0.5
 
 
-def pose_distance(a: Candidate | tuple[float, float, float], b: Candidate | tuple[float, float, float],
-                  symmetry: int) -> tuple[float, float]:
+def pose_distance(
+    a: Candidate | tuple[float, float, float], b: Candidate | tuple[float, float, float], symmetry: int
+) -> tuple[float, float]:
     """(centroid distance m, orientation difference deg modulo 360/symmetry) of two poses."""
     ax, ay, at = (a.x, a.y, a.theta) if isinstance(a, Candidate) else a
     bx, by, bt = (b.x, b.y, b.theta) if isinstance(b, Candidate) else b
@@ -134,7 +135,9 @@ def scan_grid(model: PushModel, per_metre: float = 400.0) -> tuple[np.ndarray, n
     return shape.perimeter * np.arange(n) / n, np.zeros(n, dtype=int)
 
 
-def check_contacts(model: PushModel, contacts: Sequence[tuple[float, float]], *, source: str | None = None) -> None:
+def check_contacts(
+    model: PushModel, contacts: Sequence[tuple[float, float]], *, source: str | None = None
+) -> None:
     """Refuse contacts out of time order, outside the push, or not finite (ScenarioError)."""
     if not contacts:
         raise ScenarioError("give at least one contact T:U after the start", file=source, key="--contact")
@@ -145,14 +148,19 @@ def check_contacts(model: PushModel, contacts: Sequence[tuple[float, float]], *,
             raise ScenarioError(f"contact {i + 1} ({t}:{u}) is not finite", file=source, key="--contact")
         if not 0.0 < t <= duration * (1 + 1e-12):
             raise ScenarioError(
-                f"contact {i + 1} at t = {t} s is outside the push (0, {duration:g}] s", file=source, key="--contact"
+                f"contact {i + 1} at t = {t} s is outside the push (0, {duration:g}] s",
+                file=source,
+                key="--contact",
             )
         if t <= last:
-            raise ScenarioError(f"contact {i + 1} at t = {t} s is out of time order", file=source, key="--contact")
+            raise ScenarioError(
+                f"contact {i + 1} at t = {t} s is out of time order", file=source, key="--contact"
+            )
         last = t
         if model.finger.kind == "line" and not abs(u) < model.finger.length / 2:
             raise ScenarioError(
-                f"contact {i + 1}: u = {u} m is off the line finger (half-length {model.finger.length / 2:g} m)",
+                f"contact {i + 1}: u = {u} m is off the line finger "
+                f"(half-length {model.finger.length / 2:g} m)",
                 file=source,
                 key="--contact",
             )
@@ -178,11 +186,85 @@ class _Pusher:
         return float(r) if math.isfinite(r) else math.nan
 
 
-def _refine(pusher: _Pusher, a: float, b: float, ra: float, rb: float) -> float | None:
-    try:
-        return float(optimize.brentq(pusher.first, a, b, xtol=1e-13, rtol=1e-13, maxiter=100))
-    except (ValueError, RuntimeError):
-        return None
+def _check_reachable(model, times, targets, u_scan, tolerance) -> None:
+    """Refuse a sensed u that no initial pose reaches at its time (ScenarioError)."""
+    for i, (t, u) in enumerate(zip(times, targets, strict=True)):
+        col = u_scan[:, i]
+        col = col[np.isfinite(col)]
+        ext = model.finger.u_external
+        if col.size == 0:
+            raise ScenarioError(
+                f"contact {i + 1} at t = {t:g} s is impossible: every push has lost contact by then",
+                file=model.scenario.source,
+                key="--contact",
+            )
+        lo, hi = col.min(), col.max()
+        if not lo - tolerance <= u <= hi + tolerance:
+            raise ScenarioError(
+                f"contact {i + 1}: u = {float(ext(u)):.6g} at t = {t:g} s is impossible: "
+                "pushes from u0 reach "
+                f"only [{float(ext(lo)):.6g}, {float(ext(hi)):.6g}] then",
+                file=model.scenario.source,
+                key="--contact",
+            )
+
+
+def _find_roots(s_grid, piece, r1, wrap, perimeter, residual_fn, tolerance) -> list[float]:
+    """Roots of residual_fn from a scan (s_grid, piece, r1 = residual on the grid)."""
+    roots: list[float] = []
+    same_piece = piece[1:] == piece[:-1]
+    finite = np.isfinite(r1)
+    idx = np.flatnonzero(same_piece & finite[:-1] & finite[1:] & (np.sign(r1[:-1]) != np.sign(r1[1:])))
+    pairs = [(i, i + 1) for i in idx]
+    if wrap and finite[-1] and finite[0] and np.sign(r1[-1]) != np.sign(r1[0]):
+        pairs.append((len(r1) - 1, 0))
+    for i, j in pairs:
+        if r1[i] == 0.0:
+            roots.append(float(s_grid[i]))
+            continue
+        a, b = s_grid[i], s_grid[j] + (perimeter if j < i else 0.0)
+        try:
+            roots.append(
+                float(optimize.brentq(residual_fn, a, b, xtol=1e-13, rtol=1e-13, maxiter=100)) % perimeter
+            )
+        except (ValueError, RuntimeError):
+            continue
+    # folds: at a local minimum of |r1| without a sign change, u(s0, t1) may turn back
+    # between scan points, hiding a pair of roots (or grazing zero). Find the true local
+    # extremum of r1 there; if it crosses zero, bracket both roots; if it comes within the
+    # tolerance, keep it as a grazing root.
+    absr = np.abs(r1)
+    for i in range(1, len(r1) - 1):
+        if not (same_piece[i - 1] and same_piece[i] and finite[i - 1] and finite[i] and finite[i + 1]):
+            continue
+        if not (absr[i] <= absr[i - 1] and absr[i] <= absr[i + 1]):
+            continue
+        if not np.sign(r1[i - 1]) == np.sign(r1[i]) == np.sign(r1[i + 1]):
+            continue
+        dip = max(absr[i - 1] - absr[i], absr[i + 1] - absr[i])
+        if absr[i] > max(3 * tolerance, 0.5 * dip):
+            continue
+        sgn = float(np.sign(r1[i]))
+
+        def signed(x: float, sgn: float = sgn) -> float:
+            r = residual_fn(x)
+            return sgn * r if math.isfinite(r) else 1e9
+
+        lo, hi = s_grid[i - 1], s_grid[i + 1]
+        res = optimize.minimize_scalar(signed, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+        if not res.success:
+            continue
+        if res.fun < 0.0:  # crossed: two roots around the extremum
+            for a, b in ((lo, res.x), (res.x, hi)):
+                try:
+                    roots.append(
+                        float(optimize.brentq(residual_fn, a, b, xtol=1e-13, rtol=1e-13, maxiter=100))
+                    )
+                except (ValueError, RuntimeError):
+                    continue
+        elif res.fun < tolerance:
+            roots.append(float(res.x))
+    return roots
 
 
 def sense_model(
@@ -192,61 +274,39 @@ def sense_model(
     tolerance: float | None = None,
     per_metre: float = 400.0,
     settings: dict | None = None,
-    scan: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    table=None,
 ) -> SenseResult:
     """Sense the initial pose for ``model`` (whose start.u0 is the sensed u0).
 
     ``contacts``: (t_i, u_i) in s and internal finger units (rad, or m for a line).
-    ``tolerance`` (same units) decides consistency. ``scan`` may supply precomputed
-    ``(s0 (n,), piece (n,), u (n, k))`` on the contact times (the table's lookup).
+    ``tolerance`` (same units) decides consistency. With a
+    :class:`pushpose.analytic.table.SenseTable`, the scan and the root refinement use the
+    table's interpolant instead of pushes; every candidate is then checked by a direct push.
     """
     settings = dict(settings or {})
     times = np.array([c[0] for c in contacts], dtype=float)
     targets = np.array([c[1] for c in contacts], dtype=float)
     if tolerance is None:
-        tolerance = DEFAULT_TOLERANCE_M if model.finger.kind == "line" else math.radians(DEFAULT_TOLERANCE_DEG)
+        tolerance = (
+            DEFAULT_TOLERANCE_M if model.finger.kind == "line" else math.radians(DEFAULT_TOLERANCE_DEG)
+        )
     pusher = _Pusher(model, times, targets, settings)
-    if scan is None:
+    if table is None:
         s_grid, piece = scan_grid(model, per_metre)
-        batch = push_many(model, s_grid, np.concatenate([[0.0], times]), **settings)
-        u_scan = batch.u[:, 1:]
+        u_scan = push_many(model, s_grid, np.concatenate([[0.0], times]), **settings).u[:, 1:]
         pusher.count += len(s_grid)
+        residual_fn = pusher.first
     else:
-        s_grid, piece, u_scan = scan
+        s_grid, piece = table.s0, table.piece
+        u_scan = table.lookup(times)
+        residual_fn = table.interpolant(times[0], targets[0])
+    _check_reachable(model, times, targets, u_scan, tolerance)
     r1 = u_scan[:, 0] - targets[0]
-
-    roots: list[float] = []
-    # sign changes within a piece
-    same_piece = piece[1:] == piece[:-1]
     wrap = not isinstance(model.shape, PolygonShape)
-    idx = np.flatnonzero(same_piece & np.isfinite(r1[:-1]) & np.isfinite(r1[1:]) & (np.sign(r1[:-1]) != np.sign(r1[1:])))
-    pairs = [(i, i + 1) for i in idx]
-    if wrap and np.isfinite(r1[-1]) and np.isfinite(r1[0]) and np.sign(r1[-1]) != np.sign(r1[0]):
-        pairs.append((len(r1) - 1, 0))
-    perimeter = model.shape.perimeter
-    for i, j in pairs:
-        a, b = s_grid[i], s_grid[j] + (perimeter if j < i else 0.0)
-        if r1[i] == 0.0:
-            roots.append(float(s_grid[i]))
-            continue
-        root = _refine(pusher, a, b, r1[i], r1[j])
-        if root is not None:
-            roots.append(root % perimeter)
-    # grazing minima of |r1| without a sign change
-    absr = np.abs(r1)
-    for i in range(1, len(r1) - 1):
-        if not (same_piece[i - 1] and same_piece[i]):
-            continue
-        if absr[i] <= absr[i - 1] and absr[i] <= absr[i + 1] and absr[i] < 3 * tolerance:
-            if np.sign(r1[i - 1]) == np.sign(r1[i]) == np.sign(r1[i + 1]):
-                res = optimize.minimize_scalar(
-                    lambda s: abs(pusher.first(s)) if math.isfinite(pusher.first(s)) else 1e9,
-                    bounds=(s_grid[i - 1], s_grid[i + 1]), method="bounded", options={"xatol": 1e-12},
-                )
-                if res.success and res.fun < tolerance:
-                    roots.append(float(res.x))
+    roots = _find_roots(s_grid, piece, r1, wrap, model.shape.perimeter, residual_fn, tolerance)
+
     # a sign change across a jump of u(s0) (an unstable start that turns either way) is
-    # not a root: keep only points where the first residual really vanishes
+    # not a root: keep only points where the first residual really vanishes, on a push
     kept = []
     candidates = []
     for s0 in sorted({round(r, 13) for r in roots}):
@@ -257,13 +317,20 @@ def sense_model(
         if np.all(np.isfinite(resid)) and np.max(np.abs(resid)) <= tolerance:
             m = build_model(model.scenario, s0=s0)
             x, y, th = m.y0[:3]
-            candidates.append(Candidate(float(s0), float(x), float(y), math.degrees(th),
-                                        tuple(float(model.finger.u_external(r)) for r in resid)))
-    roots = kept
+            candidates.append(
+                Candidate(
+                    float(s0),
+                    float(x),
+                    float(y),
+                    math.degrees(th),
+                    tuple(float(model.finger.u_external(r)) for r in resid),
+                )
+            )
     candidates = merge_symmetric(candidates, model)
     status = "none" if not candidates else ("unique" if len(candidates) == 1 else "ambiguous")
-    return SenseResult(status, tuple(candidates), tuple(roots),
-                       float(model.finger.u_external(tolerance)), pusher.count)
+    return SenseResult(
+        status, tuple(candidates), tuple(kept), float(model.finger.u_external(tolerance)), pusher.count
+    )
 
 
 def sense(

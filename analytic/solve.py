@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from pushpose.analytic.integrator import integrate
 from pushpose.analytic.kernels import FORM_MULTIPLIER, FORM_PAPER, initial_accelerations
 from pushpose.analytic.model import PushModel
-
 from pushpose.errors import BackendError
 
 __all__ = ["PushSolution", "output_grid", "solve_push"]

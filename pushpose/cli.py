@@ -145,6 +145,38 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+def _parse_contact(text: str) -> tuple[float, float]:
+    try:
+        t, u = text.split(":")
+        return float(t), float(u)
+    except ValueError:
+        raise ScenarioError(f"contact {text!r} is not T:U (two numbers)", key="--contact") from None
+
+
+def _cmd_sense(args: argparse.Namespace) -> int:
+    from pushpose.analytic.sensing import sense
+    from pushpose.analytic.table import sense_with_table
+    from pushpose.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    contacts = [_parse_contact(c) for c in args.contact]
+    fn = sense_with_table if args.table else sense
+    result = fn(scenario, contacts, tolerance=args.tolerance)
+    if args.json:
+        print(json.dumps(result.as_dict()))
+        return 0
+    print(
+        f"{result.status}: {len(result.candidates)} candidate pose(s) "
+        f"(tolerance {result.tolerance:g}, {result.pushes} pushes)"
+    )
+    for c in result.candidates:
+        print(
+            f"  s0 = {c.s0:.6f} m  pose = ({c.x:.5f} m, {c.y:.5f} m, {c.theta:.3f} deg)  "
+            f"residual {c.residual:.2e}"
+        )
+    return 0
+
+
 def _cmd_example(args: argparse.Namespace) -> int:
     from importlib import resources
 
@@ -192,6 +224,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--drift", type=float, default=0.5, help="allowed fractional growth over the baseline")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_regress)
+
+    p = sub.add_parser("sense", help="find the initial poses consistent with sensed contacts")
+    p.add_argument("scenario", help="scenario TOML file (start.s0 is ignored, start.u0 is the sensed u0)")
+    p.add_argument(
+        "--contact",
+        action="append",
+        required=True,
+        metavar="T:U",
+        help="a sensed contact: time (s) and u (deg, or m for a line); repeat in time order",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=None,
+        help="noise tolerance on u (deg, or m; default 0.05 deg / 0.1 mm)",
+    )
+    p.add_argument("--table", action="store_true", help="answer from the precompiled (cached) table")
+    p.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    p.set_defaults(func=_cmd_sense)
 
     p = sub.add_parser("example", help="print a commented example scenario")
     p.set_defaults(func=_cmd_example)
