@@ -177,6 +177,35 @@ def _cmd_sense(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_table1(args: argparse.Namespace) -> int:
+    from pushpose.table1 import run_table1
+
+    counts = None
+    if args.tests:
+        counts = {}
+        for item in args.tests:
+            row, _, n = item.partition("=")
+            if not n.isdigit() or int(n) < 1:
+                raise ScenarioError(f"{item!r} is not ROW=N with N >= 1", key="--tests")
+            counts[row] = int(n)
+    t0 = time.perf_counter()
+    table = run_table1(
+        args.out,
+        seed=args.seed,
+        counts=counts,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=not args.quiet,
+    )
+    for _, r in table.iterrows():
+        print(
+            f"{r['type']:<17} {r['successes']:>5}/{r['tests']:<5} {100 * r['success_ratio']:5.1f} %  "
+            f"(paper {100 * r['paper_success_ratio']:.1f} %)  {r['time_per_test_s']:.3f} s/test"
+        )
+    print(f"table1 written to {args.out} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return 0
+
+
 def _cmd_example(args: argparse.Namespace) -> int:
     from importlib import resources
 
@@ -243,6 +272,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--table", action="store_true", help="answer from the precompiled (cached) table")
     p.add_argument("--json", action="store_true", help="print the contract's JSON object")
     p.set_defaults(func=_cmd_sense)
+
+    p = sub.add_parser("table1", help="rerun the paper's Table 1 (sensing simulations) through Dask")
+    p.add_argument("--out", default="reports/table1", help="output folder (default: reports/table1)")
+    p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    p.add_argument(
+        "--tests",
+        action="append",
+        metavar="ROW=N",
+        help="run N tests of ROW instead of the paper's count (repeat; only the rows named)",
+    )
+    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler to join")
+    p.add_argument("--workers", type=int, default=None, help="local Dask workers (default: one per core)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_table1)
 
     p = sub.add_parser("example", help="print a commented example scenario")
     p.set_defaults(func=_cmd_example)

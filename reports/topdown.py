@@ -1,0 +1,163 @@
+"""The pushes seen from above: object outlines at a few instants and the finger's path, every
+backend overlaid, for the chosen samples of each scenario."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from pushpose.reports.base import Section
+from pushpose.reports.data import REFERENCE, ReportData
+from pushpose.reports.drawing import poses_at, push_shapes, world_outlines
+from pushpose.reports.html import esc, figure_html
+
+__all__ = ["TopDownSection"]
+
+
+class TopDownSection(Section):
+    """Outlines at ``instants`` times and the finger path, per backend, per chosen sample."""
+
+    id = "topdown"
+    title = "Pushes from above"
+    instants = 6
+
+    def get_context(self, data: ReportData) -> dict[str, Any]:
+        groups: dict[str, list[dict[str, Any]]] = {}
+        for ch in data.chosen:
+            shapes = push_shapes(data.scenario_of_sample(ch.scenario, ch.sample))
+            ref = data.trajectory(ch.scenario, ch.sample, REFERENCE)
+            pushes = {
+                b: tr for b in data.backends if (tr := data.trajectory(ch.scenario, ch.sample, b)) is not None
+            }
+            if shapes is None or not pushes:
+                continue
+            base = ref if ref is not None else next(iter(pushes.values()))
+            t = base["t"].to_numpy(float)
+            times = np.linspace(t[0], t[-1], self.instants)
+            drawn = {}
+            for b, tr in pushes.items():
+                at = poses_at(tr, times)
+                drawn[b] = {
+                    "object": world_outlines(shapes.object, at["x"], at["y"], at["theta"]),
+                    "finger": shapes.finger[None]
+                    + np.stack([at["finger_x"], at["finger_y"]], axis=-1)[:, None],
+                    "finger_path": tr[["finger_x", "finger_y"]].to_numpy(float),
+                    "centroid_path": tr[["x", "y"]].to_numpy(float),
+                    "t": tr["t"].to_numpy(float),
+                }
+            groups.setdefault(ch.scenario, []).append(
+                {
+                    "label": ch.label,
+                    "role": ch.role,
+                    "times": times,
+                    "drawn": drawn,
+                    "finger_closed": shapes.finger_closed,
+                }
+            )
+        return {"groups": groups, "backends": data.backends}
+
+    def render(self, c: Mapping[str, Any]) -> str:
+        if not c["groups"]:
+            return '<p class="muted">No trajectories to draw.</p>'
+        from pushpose.reports.figures import backend_styles, figure, png_data_uri
+
+        styles = backend_styles(c["backends"])
+        out = []
+        for name, items in c["groups"].items():
+            k = max(len(it["times"]) for it in items)
+            fig, axes = figure(
+                1.9 * k + 0.6, 2.05 * len(items) + 0.5, nrows=len(items), ncols=k, squeeze=False
+            )
+            for row, it in zip(axes, items, strict=True):
+                lo, hi = _limits(it["drawn"])
+                for i, ax in enumerate(row):
+                    if i >= len(it["times"]):
+                        ax.set_axis_off()
+                        continue
+                    self._panel(ax, it, i, styles)
+                    ax.set_xlim(lo[0], hi[0])
+                    ax.set_ylim(lo[1], hi[1])
+                    ax.set_aspect("equal")
+                    ax.set_xticks([])
+                    ax.set_yticks([])
+                    ax.spines[:].set_visible(True)
+                    ax.spines[:].set_color("0.75")
+                    ax.set_title(f"t = {it['times'][i]:.2f} s", fontsize=8)
+                row[0].set_ylabel(it["label"].replace(f"{name} ", "", 1).replace(" (", "\n("), fontsize=7.5)
+                _scale_bar(row[0], lo, hi)
+            handles = [
+                row_ax
+                for row_ax in axes[0, 0].get_lines()
+                if row_ax.get_label() and not row_ax.get_label().startswith("_")
+            ]
+            fig.legend(
+                handles,
+                [h.get_label() for h in handles],
+                loc="outside upper center",
+                ncols=len(handles),
+                frameon=False,
+            )
+            uri = png_data_uri(fig)
+            cap = (
+                f"<b>{esc(name)}</b>: each row one sample, each column an instant of the "
+                "push; the object (the analytic one shaded) and the finger of every backend, "
+                "the finger's path (thin) and the centroid's path so far (dotted). "
+                "The bar in the first column gives the scale."
+            )
+            out.append(figure_html(uri, f"{name} pushes from above", cap))
+        return "".join(out)
+
+    @staticmethod
+    def _panel(ax, it: Mapping[str, Any], i: int, styles) -> None:
+        for b, d in it["drawn"].items():
+            st = styles[b]
+            ref = b == REFERENCE
+            obj, f = d["object"][i], d["finger"][i]
+            if ref:
+                ax.fill(*obj.T, color="0.85", lw=0, zorder=1)
+                if it["finger_closed"]:
+                    ax.fill(*f.T, color="0.6", alpha=0.5, lw=0, zorder=1)
+            ax.plot(
+                *obj.T, color=st.color, ls=st.linestyle, lw=1.3 if ref else 1.1, zorder=st.zorder, label=b
+            )
+            ax.plot(*f.T, color=st.color, lw=0.9, ls=st.linestyle, zorder=st.zorder)
+            ax.plot(*d["finger_path"].T, color=st.color, lw=0.6, alpha=0.5, zorder=st.zorder)
+            tr = d["centroid_path"]
+            n = int(np.searchsorted(d["t"], it["times"][i], side="right"))
+            ax.plot(*tr[:n].T, color=st.color, lw=0.8, ls=":", zorder=st.zorder)
+
+
+def _limits(drawn: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    pts = np.concatenate(
+        [
+            np.concatenate([d["object"].reshape(-1, 2), d["finger"].reshape(-1, 2), d["finger_path"]])
+            for d in drawn.values()
+        ]
+    )
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.06 * float((hi - lo).max()) + 1e-3
+    return lo - pad, hi + pad
+
+
+def _scale_bar(ax, lo: np.ndarray, hi: np.ndarray) -> None:
+    """A bar of a round length, about a quarter of the panel, bottom left."""
+    span = float(hi[0] - lo[0])
+    nice = [0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0]
+    length = max([n for n in nice if n <= 0.3 * span] or [nice[0]])
+    text = f"{length * 100:g} cm" if length < 1 else f"{length:g} m"
+    x0 = lo[0] + 0.05 * (hi[0] - lo[0])
+    y0 = lo[1] + 0.04 * (hi[1] - lo[1])
+    ax.plot([x0, x0 + length], [y0, y0], color="0.1", lw=2, solid_capstyle="butt", zorder=10)
+    ax.annotate(
+        text,
+        (x0 + length / 2, y0),
+        xytext=(0, 2),
+        textcoords="offset points",
+        ha="center",
+        va="bottom",
+        fontsize=6.5,
+        zorder=10,
+    )
