@@ -9,7 +9,8 @@ exactly what an uninterrupted one would.
   ``n_lines`` ~ U{5..9} lines with normal directions ~ U(0, 2 pi) at distances ~ U(2, 6) cm
   from the origin; the polygon is the arrangement's cell that contains the origin (the
   boundary a walk along the arrangement's edges encloses, turning left at every vertex).
-  Cells with an edge shorter than 8 mm or fewer than 3 sides are drawn again.
+  Cells with an edge shorter than 8 mm, a vertex farther than 10 cm from the origin (nearly
+  parallel lines) or fewer than 3 sides are drawn again.
 * Ellipse fingers: a ~ U(0.8, 3) cm, b ~ U(0.3, 1) a; line fingers 40 cm long.
 * The finger accelerates along +y at a ~ U(0.1, 0.4) m/s^2 for 1 s (the paper's pushes used
   constant accelerations); the initial contact u0 on the finger is drawn where the finger's
@@ -59,7 +60,9 @@ def random_ellipse(rng: np.random.Generator) -> ObjectSpec:
     return ObjectSpec(shape="ellipse", semi_axes=(a, a * rng.uniform(0.35, 0.9)), mass=0.1)
 
 
-def random_polygon(rng: np.random.Generator, *, min_edge: float = 0.008) -> ObjectSpec:
+def random_polygon(
+    rng: np.random.Generator, *, min_edge: float = 0.008, max_radius: float = 0.1
+) -> ObjectSpec:
     """The origin's cell in an arrangement of random lines (see the module docstring)."""
     while True:
         n = int(rng.integers(5, 10))
@@ -87,7 +90,8 @@ def random_polygon(rng: np.random.Generator, *, min_edge: float = 0.008) -> Obje
                 keep.append(p)
         v = np.array(keep)
         edges = np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1)
-        if len(v) >= 3 and edges.min() >= min_edge:
+        radius = np.linalg.norm(v, axis=1).max()
+        if len(v) >= 3 and edges.min() >= min_edge and radius <= max_radius:
             return ObjectSpec(shape="polygon", vertices=tuple(map(tuple, v.round(12))), mass=0.1)
 
 

@@ -199,7 +199,11 @@ def _check_reachable(model, times, targets, u_scan, tolerance) -> None:
                 key="--contact",
             )
         lo, hi = col.min(), col.max()
-        if not lo - tolerance <= u <= hi + tolerance:
+        # the scan samples u(s0, t) only at its grid: allow for the largest step between
+        # neighbouring scan points, so a sharp peak between them is not called impossible
+        steps = np.abs(np.diff(u_scan[:, i]))
+        margin = tolerance + (float(np.nanmax(steps)) if np.isfinite(steps).any() else 0.0)
+        if not lo - margin <= u <= hi + margin:
             raise ScenarioError(
                 f"contact {i + 1}: u = {float(ext(u)):.6g} at t = {t:g} s is impossible: "
                 "pushes from u0 reach "
@@ -239,6 +243,8 @@ def _find_roots(s_grid, piece, r1, wrap, perimeter, residual_fn, tolerance) -> l
             continue
         if not (absr[i] <= absr[i - 1] and absr[i] <= absr[i + 1]):
             continue
+        if absr[i - 1] <= tolerance and absr[i + 1] <= tolerance:
+            continue  # inside a band consistent with the first contact: see _bands
         if not np.sign(r1[i - 1]) == np.sign(r1[i]) == np.sign(r1[i + 1]):
             continue
         dip = max(absr[i - 1] - absr[i], absr[i + 1] - absr[i])
@@ -265,6 +271,41 @@ def _find_roots(s_grid, piece, r1, wrap, perimeter, residual_fn, tolerance) -> l
         elif res.fun < tolerance:
             roots.append(float(res.x))
     return roots
+
+
+def _bands(s_grid, piece, u_scan, targets, tolerance, pusher) -> list[float]:
+    """Starts inside bands of s0 where the first contact barely changes (|r1| <= tolerance at
+    three or more neighbouring scan points, for example a push that hardly turns the object).
+    Every s0 there fits the first contact, so the later contacts decide: in each band, the
+    minimum of the largest residual over all contacts, found on direct pushes."""
+    r = u_scan - targets[None, :]
+    inside = np.isfinite(r[:, 0]) & (np.abs(r[:, 0]) <= tolerance)
+    out: list[float] = []
+    i = 0
+    n = len(s_grid)
+    while i < n:
+        if not inside[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and inside[j + 1] and piece[j + 1] == piece[i]:
+            j += 1
+        if j - i >= 2:
+            worst = np.nanmax(np.abs(r[i : j + 1]), axis=1)
+            k = i + int(np.nanargmin(worst))
+            lo, hi = s_grid[max(k - 1, i)], s_grid[min(k + 1, j)]
+
+            def objective(x: float) -> float:
+                res = pusher.residuals(x)
+                return float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else 1e9
+
+            best = optimize.minimize_scalar(
+                objective, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}
+            )
+            if best.success and best.fun <= tolerance:
+                out.append(float(best.x))
+        i = j + 1
+    return out
 
 
 def sense_model(
@@ -304,6 +345,7 @@ def sense_model(
     r1 = u_scan[:, 0] - targets[0]
     wrap = not isinstance(model.shape, PolygonShape)
     roots = _find_roots(s_grid, piece, r1, wrap, model.shape.perimeter, residual_fn, tolerance)
+    roots += _bands(s_grid, piece, u_scan, targets, tolerance, pusher)
 
     # a sign change across a jump of u(s0) (an unstable start that turns either way) is
     # not a root: keep only points where the first residual really vanishes, on a push

@@ -29,7 +29,13 @@ import pandas as pd
 from pushpose.atomic import atomic_write_text
 from pushpose.errors import ScenarioError
 
-__all__ = ["run_table1", "run_tests"]
+__all__ = ["TOLERANCE_DEG", "TOLERANCE_LINE_M", "run_table1", "run_tests"]
+
+#: Consistency tolerance for the noise-free simulated contacts, deg (m for a line finger):
+#: ten times the analytic model's default accuracy bound of 1e-4 deg, far above its measured
+#: 1e-7 deg error, so a true pose is never rejected for numerical noise.
+TOLERANCE_DEG = 1e-3
+TOLERANCE_LINE_M = 1e-5
 
 CSV_COLUMNS = [
     "type",
@@ -68,7 +74,8 @@ def run_tests(row: str, seed: int, indices: Sequence[int]) -> list[dict[str, Any
             sol = solve_push(model, t_grid=np.array([0.0, T / 2, T]))
             contacts = [(T / 2, float(sol.Y[1, 6])), (T, float(sol.Y[2, 6]))]
             t_sense = time.perf_counter()
-            res = sense_model(model, contacts)
+            tol = TOLERANCE_LINE_M if model.finger.kind == "line" else math.radians(TOLERANCE_DEG)
+            res = sense_model(model, contacts, tolerance=tol)
             rec["sense_time_s"] = time.perf_counter() - t_sense
             x, y, th = model.y0[:3]
             truth = Candidate(sc.start.s0, float(x), float(y), math.degrees(th), (0.0,))

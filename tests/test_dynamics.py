@@ -10,6 +10,9 @@ import math
 import numpy as np
 import pytest
 from conftest import bundled, with_plane_mu
+from scipy.integrate import simpson
+
+import pushpose
 from pushpose.analytic.friction import friction_integrals
 from pushpose.analytic.kernels import (
     EDGE,
@@ -26,9 +29,6 @@ from pushpose.analytic.kernels import (
 )
 from pushpose.analytic.model import build_model
 from pushpose.analytic.solve import solve_push
-from scipy.integrate import simpson
-
-import pushpose
 from pushpose.geometry import EllipseShape, rot
 from pushpose.scenario import MotionSegment, ObjectSpec, StartSpec
 

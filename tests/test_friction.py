@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 import pytest
-from pushpose.analytic.friction import FAR_FIELD, friction_data, friction_integrals
 
+from pushpose.analytic.friction import FAR_FIELD, friction_data, friction_integrals
 from pushpose.geometry import EllipseShape, PolygonShape
 
 TRI = PolygonShape.from_listed(np.array([[0.0, 0.0], [0.12, 0.0], [0.04, 0.09]]))

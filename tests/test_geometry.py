@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from pushpose.analytic.kernels import finger_curve, object_curve
-from pushpose.analytic.model import build_model, finger_params
 from scipy import integrate
 
+from pushpose.analytic.kernels import finger_curve, object_curve
+from pushpose.analytic.model import build_model, finger_params
 from pushpose.geometry import (
     DiscFinger,
     EllipseFinger,
