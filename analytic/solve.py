@@ -10,8 +10,9 @@ from pushpose.analytic.integrator import integrate
 from pushpose.analytic.kernels import FORM_MULTIPLIER, FORM_PAPER, initial_accelerations
 from pushpose.analytic.model import PushModel
 from pushpose.errors import BackendError
+from pushpose.trajectory import output_grid
 
-__all__ = ["PushSolution", "output_grid", "solve_push"]
+__all__ = ["PushSolution", "solve_push"]
 
 _FORMS = {"paper": FORM_PAPER, "multiplier": FORM_MULTIPLIER}
 
@@ -34,15 +35,6 @@ class PushSolution:
     steps: int
     rhs_evaluations: int
     initial_acceleration: tuple[float, float, float]
-
-
-def output_grid(duration: float, dt: float) -> np.ndarray:
-    """t = 0, dt, 2 dt, ..., ending exactly at ``duration`` (s)."""
-    n = max(1, round(duration / dt))
-    if abs(n * dt - duration) > 1e-9 * duration:
-        grid = np.arange(0.0, duration, dt)
-        return np.append(grid[grid < duration - 1e-12 * duration], duration)
-    return np.linspace(0.0, duration, n + 1)
 
 
 def solve_push(

@@ -83,6 +83,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
 from pushpose.engines.support import engine_outline, support_points
 from pushpose.errors import BackendError
 from pushpose.geometry import (
@@ -98,8 +99,8 @@ from pushpose.geometry import (
 )
 from pushpose.motion import FingerMotion
 from pushpose.scenario import Scenario
-from pushpose.simulator import PushSimulator, Setting
-from pushpose.trajectory import Event, Trajectory
+from pushpose.simulator import Setting
+from pushpose.trajectory import Event, Trajectory, output_grid
 
 __all__ = [
     "SETTINGS",
@@ -646,20 +647,11 @@ class ContactWatch:
 # ---------------------------------------------------------------------------------------
 
 
-def output_times(duration: float, output_dt: float) -> Array:
-    """The output grid: 0, dt, 2 dt, ... up to ``duration`` inclusive (s)."""
-    n = math.floor(duration / output_dt + 1e-9)
-    t = np.arange(n + 1) * output_dt
-    if duration - t[-1] > 1e-9 * max(1.0, duration):
-        t = np.append(t, duration)
-    return t
-
-
-class MujocoSimulator(PushSimulator):
+class MujocoSimulator(EngineSimulator):
     """A push in MuJoCo: a velocity-driven heavy finger, the object on sliding feet."""
 
     name = "mujoco"
-    settings = SETTINGS
+    settings = (*SETTINGS, REFERENCE_CHECK)
 
     @classmethod
     def version(cls) -> str:
@@ -755,7 +747,7 @@ class _PushRun:
         d.qpos[fq : fq + 2] = 0.0
         settle(pm, d, float(st["settle_time"]))
 
-        t_out = output_times(sc.duration, sc.output_dt)
+        t_out = output_grid(sc.duration, sc.output_dt)
         n_out = len(t_out)
         self.rows = {
             "finger": np.zeros((n_out, 2)),

@@ -129,6 +129,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
 from pushpose.errors import BackendError
 from pushpose.geometry import (
     DiscFinger,
@@ -141,7 +142,7 @@ from pushpose.geometry import (
 )
 from pushpose.motion import FingerMotion
 from pushpose.scenario import Scenario
-from pushpose.simulator import PushSimulator, Setting
+from pushpose.simulator import Setting
 from pushpose.trajectory import Event, Trajectory
 
 from .support import engine_outline, support_points
@@ -583,7 +584,7 @@ def torque_bound(shape: ObjectShape) -> float:
 # ---------------------------------------------------------------------------------------
 
 
-class PymunkSimulator(PushSimulator):
+class PymunkSimulator(EngineSimulator):
     """Planar pushing in pymunk with implicit distributed support friction.
 
     See the module docstring for the model, the readout and the failure criteria.
@@ -642,6 +643,7 @@ class PymunkSimulator(PushSimulator):
             minimum=0.0,
         ),
         Setting("max_penetration", 2e-3, "m", "a true contact depth beyond this fails the run", minimum=0.0),
+        REFERENCE_CHECK,
     )
 
     @classmethod
@@ -653,6 +655,9 @@ class PymunkSimulator(PushSimulator):
     def unsupported(self, scenario: Scenario) -> str | None:
         if scenario.finger.shape != "disc":
             return "the pymunk backend models disc fingers only"
+        n = scenario.duration / scenario.output_dt
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            return "the pymunk backend needs a push duration that is a whole number of output.dt"
         return None
 
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from pushpose.atomic import atomic_write_text
 
-__all__ = ["CONTACT_MODES", "CSV_COLUMNS", "Event", "Trajectory"]
+__all__ = ["CONTACT_MODES", "CSV_COLUMNS", "Event", "Trajectory", "output_grid"]
 
 Array = NDArray[np.float64]
 
@@ -34,6 +34,16 @@ class Event:
     t: float
     kind: str
     detail: str = ""
+
+
+def output_grid(duration: float, dt: float) -> np.ndarray:
+    """The contract's output times: 0, dt, 2 dt, ..., and ``duration`` itself as the last
+    row even when it is not a whole number of dt (s)."""
+    n = max(1, round(duration / dt))
+    if abs(n * dt - duration) > 1e-9 * duration:
+        grid = np.arange(0.0, duration, dt)
+        return np.append(grid[grid < duration - 1e-12 * duration], duration)
+    return np.linspace(0.0, duration, n + 1)
 
 
 def _frozen(a: Any, dtype: Any = float) -> NDArray[Any]:

@@ -28,6 +28,7 @@ from pushpose.engines import mujoco_backend as mb
 from pushpose.errors import BackendError, ScenarioError
 from pushpose.geometry import PolygonShape, initial_pose, make_finger, make_object, rot
 from pushpose.motion import FingerMotion
+from pushpose.trajectory import output_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 TRIANGLE = ROOT / "scenarios" / "figure5-triangle.toml"
@@ -95,7 +96,7 @@ def edge_push_reference(sc, points, weights, eps=1e-7):
         qdd = np.linalg.solve(M, A.T @ (F - motion.acceleration(t) - h) + np.array([tau, 0.0]))
         return [dth, dsg, qdd[0], qdd[1]]
 
-    t_out = mb.output_times(sc.duration, sc.output_dt)
+    t_out = output_grid(sc.duration, sc.output_dt)
     sol = solve_ivp(
         rhs,
         (0.0, sc.duration),

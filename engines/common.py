@@ -1,0 +1,72 @@
+"""What every engine backend shares: the check against the analytic model's contact.
+
+An engine cannot know by itself whether losing the object is physics or failure: near a
+polygon vertex the exact model loses contact too. :class:`EngineSimulator` therefore runs
+the analytic model on the same scenario after the engine (a few milliseconds) and raises
+:class:`~pushpose.errors.BackendError` of kind ``lost_contact`` when the engine has no
+contact on two or more consecutive output rows while the analytic model still has it, more
+than ``REFERENCE_GRACE_S`` before the analytic model's own contact loss.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from itertools import pairwise
+from typing import Any
+
+import numpy as np
+
+from pushpose.errors import BackendError
+from pushpose.scenario import Scenario
+from pushpose.simulator import PushSimulator, Setting
+from pushpose.trajectory import Trajectory
+
+__all__ = ["REFERENCE_CHECK", "REFERENCE_GRACE_S", "EngineSimulator", "check_contact_against_reference"]
+
+#: An engine may lose contact this long before the analytic model does, s.
+REFERENCE_GRACE_S = 0.02
+
+REFERENCE_CHECK = Setting(
+    "reference_check",
+    True,
+    "",
+    "fail the run (lost_contact) when the engine loses the object while the analytic model keeps it",
+)
+
+
+def check_contact_against_reference(scenario: Scenario, traj: Trajectory, backend: str) -> None:
+    """Raise BackendError if ``traj`` loses contact where the analytic model keeps it."""
+    from pushpose.analytic.backend import AnalyticSimulator
+
+    try:
+        ref = AnalyticSimulator().run(scenario)
+    except BackendError:
+        return  # no reference to judge by
+    lost_ref = [e.t for e in ref.events if e.kind in ("contact_lost", "off_finger_end", "recontact")]
+    t_ref = min(lost_ref) if lost_ref else np.inf
+    ref_contact = dict(zip(np.round(ref.t, 9), ref.contact != "none", strict=True))
+    bad = [
+        t
+        for t, c in zip(traj.t, traj.contact, strict=True)
+        if c == "none" and ref_contact.get(round(float(t), 9), False) and t < t_ref - REFERENCE_GRACE_S
+    ]
+    dt = scenario.output_dt
+    runs = [b for a, b in pairwise(bad) if b - a <= 1.5 * dt]
+    if runs:
+        raise BackendError(
+            f"{backend} lost the object at t = {bad[0]:.4g} s while the analytic model keeps contact"
+            + (f" until {t_ref:.4g} s" if np.isfinite(t_ref) else ""),
+            kind="lost_contact",
+            t=float(bad[0]),
+        )
+
+
+class EngineSimulator(PushSimulator):
+    """Base of the engine backends: after ``_simulate``, the reference contact check."""
+
+    def run(self, scenario: Scenario) -> Trajectory:
+        traj = super().run(scenario)
+        settings: Mapping[str, Any] = traj.meta.get("settings", {})
+        if settings.get("reference_check", True):
+            check_contact_against_reference(scenario, traj, self.name)
+        return traj
