@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.pushpose-installed
 
-.PHONY: venv demo test lint bench gate clean
+.PHONY: venv demo test lint bench gate gate-baseline clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,17 @@ test: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+
+# the agreement gate: every engine against the analytic model on a fast subset, and the
+# metrics against the stored baseline (`make gate-baseline` records a new one)
+gate: $(STAMP)
+	$(BIN)/pushpose regress .ci/gate/*.toml --baseline .ci/gate/baseline.json --junit reports/gate-junit.xml --quiet
+
+gate-baseline: $(STAMP)
+	$(BIN)/pushpose regress .ci/gate/*.toml --baseline .ci/gate/baseline.json --update-baseline --quiet
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench.py
 
 clean:
 	rm -rf $(VENV) reports/figure5 reports/bench .pytest_cache

@@ -146,6 +146,11 @@ class AnalyticSimulator(PushSimulator):
         Setting("max_steps", 200000, "", "integrator step limit (a failure beyond it)", minimum=1),
     )
 
+    def unsupported(self, scenario: Scenario) -> str | tuple[str, str] | None:
+        if scenario.contact.mu > 0:
+            return "contact.mu", "finger-object friction (contact.mu > 0) is not in the analytic model yet"
+        return None
+
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
         model = build_model(scenario)
         sol = solve_push(model, **settings)

@@ -132,7 +132,7 @@ def check_backend(backend: type[PushSimulator] | str, *, physics: bool = True) -
         def contract(key: str = key, sc: Scenario = sc) -> None:
             instance = cls()
             reason = instance.unsupported(sc)
-            assert reason is None, f"does not run a disc pushing a polygon: {reason}"
+            assert not reason, f"does not run a disc pushing a polygon: {reason}"
             traj = instance.run(sc)
             trajectories[key] = traj
             _check_contract(traj, sc)

@@ -156,6 +156,7 @@ class RunResult:
     metrics: pd.DataFrame
     computed: int
     reused: int
+    skipped: list[tuple[str, str, str]]
 
 
 def _check_out_dir(out: Path) -> None:
@@ -170,11 +171,15 @@ def _check_out_dir(out: Path) -> None:
         raise ScenarioError("output folder is not writable", file=str(out), key="--out")
 
 
-def plan_jobs(scenarios: Sequence[Scenario], backends: Sequence[str], out: Path) -> list[Job]:
-    """Every (scenario, sample, backend) push, with its cache path and key."""
+def plan_jobs(
+    scenarios: Sequence[Scenario], backends: Sequence[str], out: Path
+) -> tuple[list[Job], list[tuple[str, str, str]]]:
+    """Every (scenario, sample, backend) push, with its cache path and key; and the
+    (scenario, backend, reason) pairs skipped because the backend does not model them."""
     from pushpose.registry import get_backend
 
     jobs = []
+    skipped: list[tuple[str, str, str]] = []
     names = set()
     for sc in scenarios:
         if sc.name in names:
@@ -183,12 +188,16 @@ def plan_jobs(scenarios: Sequence[Scenario], backends: Sequence[str], out: Path)
         for backend in backends:
             cls = get_backend(backend)
             instance = cls()
+            reason = instance.unsupported(sc)
+            if reason and backend != REFERENCE:
+                skipped.append((sc.name, backend, reason[1] if isinstance(reason, tuple) else reason))
+                continue
             for i, (value, sample) in enumerate(sc.samples()):
                 settings = instance.settings_for(sample)  # validates [backends.NAME] early
                 key = _scenario_key(sample, backend, settings)
                 path = out / "data" / "cache" / sc.name / backend / f"{i:04d}.parquet"
                 jobs.append(Job(sc.name, i, value, backend, sample, key, path))
-    return jobs
+    return jobs, skipped
 
 
 def _provenance(
@@ -258,7 +267,10 @@ def run_scenarios(
         chosen.insert(0, REFERENCE)
     out = Path(out)
     _check_out_dir(out)
-    jobs = plan_jobs(scenarios, chosen, out)
+    jobs, skipped = plan_jobs(scenarios, chosen, out)
+    for name, backend, reason in skipped:
+        if progress:
+            print(f"skipping {backend} on {name}: {reason}", file=sys.stderr)
     for job in jobs:
         job.path.parent.mkdir(parents=True, exist_ok=True)
 
@@ -299,8 +311,9 @@ def run_scenarios(
         from pushpose.reports import build_report
 
         prov = _provenance(scenarios, chosen, command, started)
+        prov["skipped"] = {f"{n} on {b}": r for n, b, r in skipped}
         build_report(out, samples, metrics, tidy, {sc.name: sc for sc in scenarios}, prov)
-    return RunResult(out, samples, metrics, computed=len(todo), reused=reused)
+    return RunResult(out, samples, metrics, computed=len(todo), reused=reused, skipped=skipped)
 
 
 def _tabulate(scenarios, backends, jobs, results, progress):

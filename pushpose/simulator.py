@@ -128,8 +128,9 @@ class PushSimulator(ABC):
             table, where=f"backends.{self.name}", file=scenario.source, base=self._overrides
         )
 
-    def unsupported(self, scenario: Scenario) -> str | None:
-        """A reason why this backend cannot run ``scenario``, or None if it can."""
+    def unsupported(self, scenario: Scenario) -> str | tuple[str, str] | None:
+        """A reason why this backend cannot run ``scenario`` (optionally as ``(key, reason)``
+        naming the scenario key at fault), or None if it can."""
         return None
 
     def run(self, scenario: Scenario) -> Trajectory:
@@ -141,10 +142,9 @@ class PushSimulator(ABC):
         settings = self.settings_for(scenario)
         reason = self.unsupported(scenario)
         if reason:
+            key, why = reason if isinstance(reason, tuple) else (f"backends.{self.name}", reason)
             raise ScenarioError(
-                f"backend '{self.name}' cannot run this scenario: {reason}",
-                file=scenario.source,
-                key=f"backends.{self.name}",
+                f"backend '{self.name}' cannot run this scenario: {why}", file=scenario.source, key=key
             )
         start = time.perf_counter()
         traj = self._simulate(scenario, settings)
