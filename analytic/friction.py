@@ -33,7 +33,14 @@ from numpy.typing import NDArray
 
 from pushpose.geometry import EllipseShape, ObjectShape, PolygonShape
 
-__all__ = ["FAR_FIELD", "FrictionData", "friction_data", "friction_integrals", "friction_kernel"]
+__all__ = [
+    "FAR_FIELD",
+    "FrictionData",
+    "friction_data",
+    "friction_eval",
+    "friction_integrals",
+    "friction_kernel",
+]
 
 Array = NDArray[np.float64]
 
@@ -67,6 +74,10 @@ class FrictionData:
     radius: float
     gl_x: Array
     gl_w: Array
+
+    def packed(self) -> tuple:
+        """The tuple :func:`friction_eval` takes (what the compiled model carries)."""
+        return (self.kind, self.verts, self.area_pts, self.area_w, self.radius, self.gl_x, self.gl_w)
 
 
 def _gauss01(n: int) -> tuple[Array, Array]:
@@ -255,6 +266,12 @@ def friction_kernel(kind, verts, area_pts, area_w, radius, gl_x, gl_w, vbx, vby,
     return -sg * gy, sg * gx, sg * (phc + cx * gx + cy * gy), abs(w) * phc
 
 
+@njit(cache=True)
+def friction_eval(fr, vbx, vby, w):
+    """:func:`friction_kernel` on the packed tuple ``fr`` = :meth:`FrictionData.packed`."""
+    return friction_kernel(fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], vbx, vby, w)
+
+
 def friction_integrals(
     shape: ObjectShape | FrictionData, vb: Array, omega: float
 ) -> tuple[Array, float, float]:
@@ -264,16 +281,5 @@ def friction_integrals(
     to avoid recomputing the nodes.
     """
     d = shape if isinstance(shape, FrictionData) else friction_data(shape)
-    fx, fy, tq, ph = friction_kernel(
-        d.kind,
-        d.verts,
-        d.area_pts,
-        d.area_w,
-        d.radius,
-        d.gl_x,
-        d.gl_w,
-        float(vb[0]),
-        float(vb[1]),
-        float(omega),
-    )
+    fx, fy, tq, ph = friction_eval(d.packed(), float(vb[0]), float(vb[1]), float(omega))
     return np.array([fx, fy]), float(tq), float(ph)

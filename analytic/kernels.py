@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import njit
 
-from pushpose.analytic.friction import friction_kernel
+from pushpose.analytic.friction import friction_eval
 
 EDGE = 0
 VERTEX = 1
@@ -142,7 +142,7 @@ def support_friction(fr, mug_over_area, theta, vx, vy, w):
     s = math.sin(theta)
     vbx = c * vx + s * vy
     vby = -s * vx + c * vy
-    fbx, fby, tq, _ = friction_kernel(fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], vbx, vby, w)
+    fbx, fby, tq, _ = friction_eval(fr, vbx, vby, w)
     return (
         -mug_over_area * (c * fbx - s * fby),
         -mug_over_area * (s * fbx + c * fby),
@@ -158,7 +158,7 @@ def contact_rhs(t, y, mode, k, model, form, out):
     :func:`pushpose.analytic.model.build_model`. lambda is the normal force per unit mass;
     contact breaks when it falls to 0 (the paper's (5)).
     """
-    fkind, fp, okind, verts, S, fr, eta2, mug_a, breaks, acc, p0, v0 = model
+    fkind, fp, okind, verts, S, fr, eta2, mug_a, breaks, acc, p0, v0, _mu_c = model
     theta = y[2]
     vx = y[3]
     vy = y[4]
@@ -255,7 +255,7 @@ def _gauss_objective(z, model, theta, mug_a):
     s = math.sin(theta)
     abx = c * z[0] + s * z[1]
     aby = -s * z[0] + c * z[1]
-    fbx, fby, tq, ph = friction_kernel(fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], abx, aby, z[2])
+    fbx, fby, tq, ph = friction_eval(fr, abx, aby, z[2])
     psi = 0.5 * (z[0] * z[0] + z[1] * z[1] + eta2 * z[2] * z[2]) + mug_a * ph
     g0 = z[0] + mug_a * (c * fbx - s * fby)
     g1 = z[1] + mug_a * (s * fbx + c * fby)
@@ -274,7 +274,7 @@ def initial_accelerations(y0, mode, k, model):
     paper's fixed point (16)-(18). Solved by damped Newton in the plane (2 unknowns).
     ``iterations`` is negative when Newton did not converge.
     """
-    fkind, fp, okind, verts, S, _fr, eta2, mug_a, _breaks, acc, _p0, _v0 = model
+    fkind, fp, okind, verts, S, _fr, eta2, mug_a, _breaks, acc, _p0, _v0, _mu_c = model
     theta = y0[2]
     _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y0[6])
     bx, by, _, _, _, _ = object_curve(okind, verts, S, mode, k, y0[7])

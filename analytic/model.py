@@ -92,13 +92,14 @@ def build_model(scenario: Scenario, *, mu: float | None = None, s0: float | None
         okind,
         verts,
         S,
-        (fr.kind, fr.verts, fr.area_pts, fr.area_w, fr.radius, fr.gl_x, fr.gl_w),
+        fr.packed(),
         float(shape.gyration_sq),
         float(mu_plane * scenario.plane.g / shape.area),
         np.ascontiguousarray(motion.breaks),
         np.ascontiguousarray(motion.acc),
         np.ascontiguousarray(motion.p0),
         np.ascontiguousarray(motion.v0),
+        float(scenario.contact.mu),
     )
     u0 = float(finger.u_internal(scenario.start.u0))
     x0, y0, th0 = initial_pose(finger, shape, s_start, u0)
