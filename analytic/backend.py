@@ -12,6 +12,9 @@ from pushpose.analytic.integrator import (
     EV_EDGE_TO_VERTEX,
     EV_OFF_END,
     EV_REST,
+    EV_SLIDE_TO_STICK,
+    EV_SLIP_REVERSAL,
+    EV_STICK_TO_SLIDE,
     EV_VERTEX_TO_EDGE,
 )
 from pushpose.analytic.model import PushModel, build_model
@@ -30,7 +33,12 @@ _EVENT_NAMES = {
     EV_CONTACT_LOST: "contact_lost",
     EV_OFF_END: "off_finger_end",
     EV_REST: "at_rest",
+    EV_STICK_TO_SLIDE: "stick_to_slide",
+    EV_SLIDE_TO_STICK: "slide_to_stick",
+    EV_SLIP_REVERSAL: "slip_reversal",
 }
+_FRICTION_NAMES = {0: "frictionless", 1: "sliding +", -1: "sliding -", 2: "sticking"}
+_FINGER_CONTACT = {0: "", 1: "slide", -1: "slide", 2: "stick"}
 
 
 def _mode_label(code: int) -> str:
@@ -59,12 +67,15 @@ def _overlaps(model: PushModel, finger_xy: np.ndarray, pose: np.ndarray) -> bool
 def solution_to_trajectory(sol: PushSolution, backend: str = "analytic") -> Trajectory:
     """Convert a kernel solution to a :class:`Trajectory` in the contract's units."""
     model = sol.model
-    Y, modes, lams = sol.Y, sol.modes, sol.lams
+    Y, modes, lams, phis, fss = sol.Y, sol.modes, sol.lams, sol.phis, sol.fss
     n = len(sol.t)
-    events = [
-        Event(float(t), _EVENT_NAMES[int(kind)], f"{_mode_label(a)} -> {_mode_label(b)}")
-        for t, kind, a, b in zip(sol.ev_t, sol.ev_kind, sol.ev_from, sol.ev_to, strict=True)
-    ]
+    events = []
+    for t, kind, a, b in zip(sol.ev_t, sol.ev_kind, sol.ev_from, sol.ev_to, strict=True):
+        if kind >= EV_STICK_TO_SLIDE:
+            detail = f"{_FRICTION_NAMES[int(a)]} -> {_FRICTION_NAMES[int(b)]}"
+        else:
+            detail = f"{_mode_label(a)} -> {_mode_label(b)}"
+        events.append(Event(float(t), _EVENT_NAMES[int(kind)], detail))
     finger_xy = model.motion.position(sol.t)
     free = modes == 3
     if np.any(free):
@@ -80,7 +91,7 @@ def solution_to_trajectory(sol: PushSolution, backend: str = "analytic") -> Traj
                     )
                 )
                 break
-    Y, modes, lams, t = Y[:n], modes[:n], lams[:n], sol.t[:n]
+    Y, modes, lams, phis, fss, t = Y[:n], modes[:n], lams[:n], phis[:n], fss[:n], sol.t[:n]
     u = np.asarray(model.finger.u_external(Y[:, 6]), dtype=float)
     shape = model.shape
     if isinstance(shape, EllipseShape):
@@ -103,6 +114,13 @@ def solution_to_trajectory(sol: PushSolution, backend: str = "analytic") -> Traj
         backend=backend,
         scenario=model.scenario.name,
         events=tuple(events),
+        extra={
+            "tangential_force": np.where(free, 0.0, phis * model.scenario.object.mass),
+            "finger_contact": np.array(
+                [_FINGER_CONTACT[int(f)] if not fr else "" for f, fr in zip(fss, free, strict=True)],
+                dtype=object,
+            ),
+        },
         meta={
             "steps": sol.steps,
             "rhs_evaluations": sol.rhs_evaluations,
@@ -145,11 +163,6 @@ class AnalyticSimulator(PushSimulator):
         ),
         Setting("max_steps", 200000, "", "integrator step limit (a failure beyond it)", minimum=1),
     )
-
-    def unsupported(self, scenario: Scenario) -> str | tuple[str, str] | None:
-        if scenario.contact.mu > 0:
-            return "contact.mu", "finger-object friction (contact.mu > 0) is not in the analytic model yet"
-        return None
 
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
         model = build_model(scenario)

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from pushpose.analytic.integrator import integrate
-from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, initial_accelerations
+from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, START_OK, start_from_rest
 from pushpose.analytic.model import PushModel
 from pushpose.analytic.solve import _FORMS
 from pushpose.geometry import EllipseShape, PolygonShape
@@ -100,8 +100,8 @@ def _run_batch(
     """Pushes lo..hi-1, written into the output arrays (rows of those indices)."""
     for i in range(lo, hi):
         y0 = Y0[i].copy()
-        ax, ay, wdot, lam, iters = initial_accelerations(y0, modes[i], ks[i], arrays)
-        if iters < 0 or not lam > 0.0:
+        ax, ay, wdot, lam, _phi, fs0, start = start_from_rest(y0, modes[i], ks[i], arrays)
+        if start != START_OK or not lam > 0.0:
             status[i] = STATUS_NO_START
             continue
         y = y0.copy()
@@ -112,12 +112,12 @@ def _run_batch(
         y[4] = ay * delay
         y[5] = wdot * delay
         res = integrate(
-            arrays, form, y, modes[i], ks[i], delay, t_grid, rtol, atol, h_max, line_half, max_steps
+            arrays, form, y, modes[i], ks[i], fs0, delay, t_grid, rtol, atol, h_max, line_half, max_steps
         )
         Yo = res[0]
         mo = res[1]
-        nfill = res[4]
-        status[i] = res[10]
+        nfill = res[6]
+        status[i] = res[12]
         U[i, 0] = y0[6]
         TH[i, 0] = y0[2]
         X[i, 0] = y0[0]

@@ -24,7 +24,18 @@ import numpy as np
 from numba import njit
 from scipy.integrate._ivp.rk import RK45
 
-from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, VERTEX, contact_rhs, finger_curve
+from pushpose.analytic.kernels import (
+    EDGE,
+    FREE,
+    FS_NONE,
+    FS_SLIDE_NEG,
+    FS_SLIDE_POS,
+    FS_STICK,
+    SMOOTH,
+    VERTEX,
+    contact_dynamics,
+    finger_curve,
+)
 
 __all__ = ["EV_CONTACT_LOST", "EV_EDGE_TO_VERTEX", "EV_OFF_END", "EV_REST", "EV_VERTEX_TO_EDGE", "integrate"]
 
@@ -39,6 +50,10 @@ EV_VERTEX_TO_EDGE = 2
 EV_CONTACT_LOST = 3
 EV_OFF_END = 4
 EV_REST = 5
+EV_STICK_TO_SLIDE = 6
+EV_SLIDE_TO_STICK = 7
+EV_SLIP_REVERSAL = 8
+N_EVENT_FUNCTIONS = 5
 
 _MAX_EVENTS = 512
 #: Free sliding stops when |v| + eta |omega| falls below this, m/s.
@@ -62,15 +77,25 @@ def _dense(y_old, h, K, x, out):
 
 
 @njit(cache=True)
-def _events(t, y, mode, k, model, form, lam, line_half, g):
-    """Event function values g (4,) for the current mode; inactive entries are +1."""
+def _events(t, y, mode, k, fs, model, lam, phi, slip, line_half, g):
+    """Event function values g (5,) for the current mode; inactive entries are +1.
+
+    g[0], g[1]: edge ends or the vertex's normal cone; g[2]: lambda (contact loss);
+    g[3]: a line finger's end; g[4]: finger friction (mu_c lambda - |phi| while sticking,
+    the slip's sign while sliding)."""
     fkind, fp, verts, S, eta2 = model[0], model[1], model[3], model[4], model[6]
-    for i in range(4):
+    for i in range(N_EVENT_FUNCTIONS):
         g[i] = 1.0
     if mode == FREE:
         g[0] = math.hypot(y[3], y[4]) + math.sqrt(eta2) * abs(y[5]) - REST_SPEED
         return
     g[2] = lam
+    if fs == FS_STICK:
+        g[4] = model[12] * lam - abs(phi)
+    elif fs == FS_SLIDE_POS:
+        g[4] = slip
+    elif fs == FS_SLIDE_NEG:
+        g[4] = -slip
     if fkind == 2:
         g[3] = line_half - abs(y[6])
     if mode == EDGE:
@@ -98,20 +123,24 @@ def _events(t, y, mode, k, model, form, lam, line_half, g):
 
 
 @njit(cache=True)
-def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_half, max_steps):
-    """Integrate from (t0, y0) in contact mode (mode0, k0) over the output grid ``t_grid``.
+def integrate(model, form, y0, mode0, k0, fs0, t0, t_grid, rtol, atol, h_max, line_half, max_steps):
+    """Integrate from (t0, y0) in contact mode (mode0, k0) and finger-friction state fs0
+    over the output grid ``t_grid``.
 
     ``t_grid`` (n,) increasing output times (t_grid[0] may equal t0's grid row and is
-    filled by the caller). Returns (Y (n, 8), modes (n,), ks (n,), lams (n,), n_filled,
-    ev_t, ev_kind, ev_from, ev_to, n_events, status, n_steps, n_rhs) where status is 0 on
-    success, 1 when the step count limit was hit, 2 on a non-finite state, 3 when the step
-    size underflowed.
+    filled by the caller). Returns (Y (n, 8), modes (n,), ks (n,), lams (n,), phis (n,),
+    fss (n,), n_filled, ev_t, ev_kind, ev_from, ev_to, n_events, status, n_steps, n_rhs)
+    where status is 0 on success, 1 when the step count limit was hit, 2 on a non-finite
+    state, 3 when the step size underflowed, 4 when sliding friction at the finger has no
+    consistent solution (Painleve-type).
     """
     nout = t_grid.shape[0]
     Y = np.full((nout, 8), np.nan)
     modes = np.full(nout, -1, dtype=np.int64)
     ks = np.full(nout, -1, dtype=np.int64)
     lams = np.full(nout, np.nan)
+    phis = np.full(nout, np.nan)
+    fss = np.zeros(nout, dtype=np.int64)
     ev_t = np.zeros(_MAX_EVENTS)
     ev_kind = np.zeros(_MAX_EVENTS, dtype=np.int64)
     ev_from = np.zeros(_MAX_EVENTS, dtype=np.int64)
@@ -127,18 +156,19 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
     t = t0
     mode = mode0
     k = k0
+    fs = fs0
     K = np.zeros((7, 8))
     ytmp = np.zeros(8)
     ynew = np.zeros(8)
     yerr = np.zeros(8)
     f = np.zeros(8)
-    g_old = np.zeros(4)
-    g_new = np.zeros(4)
-    g_mid = np.zeros(4)
+    g_old = np.zeros(N_EVENT_FUNCTIONS)
+    g_new = np.zeros(N_EVENT_FUNCTIONS)
+    g_mid = np.zeros(N_EVENT_FUNCTIONS)
     ymid = np.zeros(8)
-    lam = contact_rhs(t, y, mode, k, model, form, f)
+    lam, phi, slip, _ok = contact_dynamics(t, y, mode, k, fs, model, form, f)
     K[0, :] = f
-    _events(t, y, mode, k, model, form, lam, line_half, g_old)
+    _events(t, y, mode, k, fs, model, lam, phi, slip, line_half, g_old)
     h = min(h_max, 1e-4 * max(t_end - t0, 1e-3))
     steps = 0
     nrhs = 1
@@ -165,14 +195,14 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
                 for j in range(st):
                     acc += _A[st, j] * K[j, i]
                 ytmp[i] = y[i] + h * acc
-            contact_rhs(t + _C[st] * h, ytmp, mode, k, model, form, f)
+            contact_dynamics(t + _C[st] * h, ytmp, mode, k, fs, model, form, f)
             K[st, :] = f
         for i in range(8):
             acc = 0.0
             for j in range(6):
                 acc += _B[j] * K[j, i]
             ynew[i] = y[i] + h * acc
-        lam_new = contact_rhs(t + h, ynew, mode, k, model, form, f)
+        lam_new, phi_new, slip_new, ok_new = contact_dynamics(t + h, ynew, mode, k, fs, model, form, f)
         K[6, :] = f
         nrhs += 7
         err = 0.0
@@ -197,11 +227,14 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
         if err > 1.0:
             h *= max(0.2, 0.9 * err**-0.2)
             continue
+        if ok_new == 0.0 and mode != FREE:
+            status = 4
+            break
         # accepted: events over the step
-        _events(t + h, ynew, mode, k, model, form, lam_new, line_half, g_new)
+        _events(t + h, ynew, mode, k, fs, model, lam_new, phi_new, slip_new, line_half, g_new)
         hit = -1
         x_hit = 2.0
-        for e in range(4):
+        for e in range(N_EVENT_FUNCTIONS):
             if g_old[e] > 0.0 and g_new[e] <= 0.0:
                 # Illinois root finding on the dense output, x in (0, 1]
                 xa = 0.0
@@ -214,9 +247,11 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
                     if xm <= xa or xm >= xb:
                         xm = 0.5 * (xa + xb)
                     _dense(y, h, K, xm, ymid)
-                    lam_m = contact_rhs(t + xm * h, ymid, mode, k, model, form, f)
+                    lam_m, phi_m, slip_m, _ok = contact_dynamics(
+                        t + xm * h, ymid, mode, k, fs, model, form, f
+                    )
                     nrhs += 1
-                    _events(t + xm * h, ymid, mode, k, model, form, lam_m, line_half, g_mid)
+                    _events(t + xm * h, ymid, mode, k, fs, model, lam_m, phi_m, slip_m, line_half, g_mid)
                     gm = g_mid[e]
                     if gm > 0.0:
                         xa = xm
@@ -242,13 +277,15 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
             if x > 1.0:
                 x = 1.0
             _dense(y, h, K, x, ymid)
-            lam_m = contact_rhs(t_grid[n_fill], ymid, mode, k, model, form, f)
+            lam_m, phi_m, _slip, _ok = contact_dynamics(t_grid[n_fill], ymid, mode, k, fs, model, form, f)
             nrhs += 1
             for i in range(8):
                 Y[n_fill, i] = ymid[i]
             modes[n_fill] = mode
             ks[n_fill] = k
             lams[n_fill] = lam_m if mode != FREE else 0.0
+            phis[n_fill] = phi_m if mode != FREE else 0.0
+            fss[n_fill] = fs if mode != FREE else FS_NONE
             n_fill += 1
         h_next = h * min(5.0, max(0.2, 0.9 * max(err, 1e-10) ** -0.2))
         if hit < 0:
@@ -258,7 +295,7 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
             lam = lam_new
             for i in range(8):
                 K[0, i] = K[6, i]
-            for e in range(4):
+            for e in range(N_EVENT_FUNCTIONS):
                 g_old[e] = g_new[e]
             h = min(h_next, h_max)
             continue
@@ -269,6 +306,7 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
             y[i] = ymid[i]
         old_mode = mode
         old_k = k
+        old_fs = fs
         kind = 0
         n_verts = model[3].shape[0]
         S = model[4]
@@ -282,6 +320,20 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
         elif hit == 3:
             kind = EV_OFF_END
             stopped = True
+        elif hit == 4 and fs == FS_STICK:
+            # the needed tangential force reached mu_c lambda: slide, friction keeping its direction
+            kind = EV_STICK_TO_SLIDE
+            _lam, phi_e, _slip, _ok = contact_dynamics(t, y, mode, k, fs, model, form, f)
+            fs = FS_SLIDE_NEG if phi_e > 0.0 else FS_SLIDE_POS
+        elif hit == 4:
+            # the slip reached zero: stick if the no-slip forces lie in the cone, else the slip reverses
+            lam_s, phi_s, _slip, _ok = contact_dynamics(t, y, mode, k, FS_STICK, model, form, f)
+            if lam_s > 0.0 and abs(phi_s) <= model[12] * lam_s:
+                kind = EV_SLIDE_TO_STICK
+                fs = FS_STICK
+            else:
+                kind = EV_SLIP_REVERSAL
+                fs = -fs
         elif mode == EDGE and hit == 0:
             kind = EV_EDGE_TO_VERTEX
             mode = VERTEX
@@ -303,18 +355,24 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
         if n_ev < _MAX_EVENTS:
             ev_t[n_ev] = t
             ev_kind[n_ev] = kind
-            ev_from[n_ev] = old_mode * 100000 + old_k + 1
-            ev_to[n_ev] = mode * 100000 + k + 1
+            if kind >= EV_STICK_TO_SLIDE:  # friction events record the friction states
+                ev_from[n_ev] = old_fs
+                ev_to[n_ev] = fs
+            else:
+                ev_from[n_ev] = old_mode * 100000 + old_k + 1
+                ev_to[n_ev] = mode * 100000 + k + 1
             n_ev += 1
         if stopped:
             break
-        lam = contact_rhs(t, y, mode, k, model, form, f)
+        if mode == FREE:
+            fs = FS_NONE
+        lam, phi, slip, _ok = contact_dynamics(t, y, mode, k, fs, model, form, f)
         nrhs += 1
         for i in range(8):
             K[0, i] = f[i]
-        _events(t, y, mode, k, model, form, lam, line_half, g_old)
+        _events(t, y, mode, k, fs, model, lam, phi, slip, line_half, g_old)
         # a just-crossed boundary starts at 0: count it as inside the new mode
-        for e in range(4):
+        for e in range(N_EVENT_FUNCTIONS):
             if g_old[e] <= 0.0:
                 g_old[e] = 1e-300
         h = max(min(h_next, h_max), 1e-9)
@@ -329,6 +387,7 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
             modes[n_fill] = FREE
             ks[n_fill] = -1
             lams[n_fill] = 0.0
+            phis[n_fill] = 0.0
             n_fill += 1
     _ = SMOOTH
     return (
@@ -336,6 +395,8 @@ def integrate(model, form, y0, mode0, k0, t0, t_grid, rtol, atol, h_max, line_ha
         modes,
         ks,
         lams,
+        phis,
+        fss,
         n_fill,
         ev_t[:n_ev],
         ev_kind[:n_ev],

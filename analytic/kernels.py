@@ -44,6 +44,11 @@ FINGER_LINE = 2
 FORM_PAPER = 0
 FORM_MULTIPLIER = 1
 
+FS_NONE = 0
+FS_SLIDE_POS = 1
+FS_SLIDE_NEG = -1
+FS_STICK = 2
+
 #: The paper formulation hands over to the multiplier form below this |beta_hat'.beta| / eta.
 PAPER_SWITCH = 0.05
 
@@ -152,13 +157,29 @@ def support_friction(fr, mug_over_area, theta, vx, vy, w):
 
 @njit(cache=True)
 def contact_rhs(t, y, mode, k, model, form, out):
-    """Time derivative of the state in a contact mode; returns lambda (m/s^2).
+    """Time derivative of the state for a frictionless finger contact; returns lambda.
 
     ``out`` (8,) receives dy/dt. ``model`` is the tuple built by
-    :func:`pushpose.analytic.model.build_model`. lambda is the normal force per unit mass;
-    contact breaks when it falls to 0 (the paper's (5)).
+    :func:`pushpose.analytic.model.build_model`. lambda is the normal force per unit mass
+    (m/s^2); contact breaks when it falls to 0 (the paper's (5)).
     """
-    fkind, fp, okind, verts, S, fr, eta2, mug_a, breaks, acc, p0, v0, _mu_c = model
+    return contact_dynamics(t, y, mode, k, FS_NONE, model, form, out)[0]
+
+
+@njit(cache=True)
+def contact_dynamics(t, y, mode, k, fs, model, form, out):
+    """Time derivative of the state; returns (lambda, phi, slip, consistent).
+
+    ``fs`` is the finger-contact friction state: ``FS_NONE`` (frictionless, the paper's
+    model), ``FS_SLIDE_POS``/``FS_SLIDE_NEG`` (sliding with the object's contact point moving
+    along +/- the finger's tangent relative to it; Coulomb friction -fs mu_c lambda along
+    that tangent), ``FS_STICK`` (no slip: a second constraint with multiplier phi).
+    lambda and phi are the normal and tangential contact forces per unit mass (m/s^2,
+    phi along the finger's unit tangent alpha'/|alpha'|); slip is the tangential velocity of
+    the object's contact point relative to the finger (m/s); consistent is 0.0 when the
+    sliding equations have no solution pressing the contact (a Painleve-type case).
+    """
+    fkind, fp, okind, verts, S, fr, eta2, mug_a, breaks, acc, p0, v0, mu_c = model
     theta = y[2]
     vx = y[3]
     vy = y[4]
@@ -174,7 +195,7 @@ def contact_rhs(t, y, mode, k, model, form, out):
         out[5] = tau_ / eta2
         out[6] = 0.0
         out[7] = 0.0
-        return 0.0
+        return 0.0, 0.0, 0.0, 1.0
 
     _, _, a1x, a1y, a2x, a2y, nfx, nfy = finger_curve(fkind, fp, y[6])
     bx, by, b1x, b1y, b2x, b2y = object_curve(okind, verts, S, mode, k, y[7])
@@ -186,11 +207,12 @@ def contact_rhs(t, y, mode, k, model, form, out):
     relx = vx - w * ry - vfx
     rely = vy + w * rx - vfy
     a1sq = a1x * a1x + a1y * a1y
+    a1n = math.sqrt(a1sq)
     p_rel = a1x * relx + a1y * rely
     if mode == VERTEX:
         sdot = 0.0
         udot = p_rel / a1sq
-        tx = -nfy  # a unit tangent of the contact (perpendicular to the force)
+        tx = -nfy  # a unit tangent of the contact (perpendicular to the normal force)
         ty = nfx
         t1x = 0.0
         t1y = 0.0
@@ -217,8 +239,13 @@ def contact_rhs(t, y, mode, k, model, form, out):
         + (a1x * afy - a1y * afx)
         - (udot * (a2x * rx + a2y * ry) + a1x * (-w * ry + t1x * sdot) + a1y * (w * rx + t1y * sdot)) * w
     )
+    a1_x_f = a1x * fy_ - a1y * fx_
+    rhs_n = b - a1_x_f - a1_dot_r * tau_ / eta2
+    slip = p_rel / a1n
+    phi = 0.0
+    consistent = 1.0
     beta_dot = rx * tx + ry * ty  # beta_hat' . beta, the paper's degenerate denominator
-    if form == FORM_PAPER and abs(beta_dot) > PAPER_SWITCH * math.sqrt(eta2):
+    if fs == FS_NONE and form == FORM_PAPER and abs(beta_dot) > PAPER_SWITCH * math.sqrt(eta2):
         # G = -mu g Gamma / A per unit mass, with Gamma of the paper's (9) written through
         # the force and torque integrals: Gamma = (beta'.beta) int v_hat - (int p x v_hat) J R beta'
         gx_ = beta_dot * fx_ + tau_ * ty
@@ -230,20 +257,50 @@ def contact_rhs(t, y, mode, k, model, form, out):
         ax_ = (eta2 * wdot * (-ty) + gx_) / beta_dot
         ay_ = (eta2 * wdot * tx + gy_) / beta_dot
         lam = (ax_ - fx_) * nfx + (ay_ - fy_) * nfy
-    else:
-        a1_x_n = a1x * nfy - a1y * nfx
+    elif fs == FS_STICK:
+        # no slip: the tangential constraint d/dt (alpha' . v_rel) = 0 adds a multiplier phi
+        # along the finger tangent tc = alpha'/|alpha'|
+        tcx = a1x / a1n
+        tcy = a1y / a1n
+        # alpha' . J r, and the rest of d/dt (alpha' . v_rel)
+        a1_dot_jr = -a1x * ry + a1y * rx
+        jrdx = -w * rx - t1y * sdot  # J (w J r + R beta' sdot)
+        jrdy = -w * ry + t1x * sdot
+        b_t = (a1x * afx + a1y * afy) - udot * (a2x * relx + a2y * rely) - w * (a1x * jrdx + a1y * jrdy)
         r_x_n = rx * nfy - ry * nfx
-        a1_x_f = a1x * fy_ - a1y * fx_
-        lam = (b - a1_x_f - a1_dot_r * tau_ / eta2) / (a1_x_n + a1_dot_r * r_x_n / eta2)
-        ax_ = lam * nfx + fx_
-        ay_ = lam * nfy + fy_
-        wdot = (lam * r_x_n + tau_) / eta2
+        r_x_t = rx * tcy - ry * tcx
+        m11 = (a1x * nfy - a1y * nfx) + a1_dot_r * r_x_n / eta2
+        m12 = (a1x * tcy - a1y * tcx) + a1_dot_r * r_x_t / eta2
+        m21 = (a1x * nfx + a1y * nfy) + a1_dot_jr * r_x_n / eta2
+        m22 = (a1x * tcx + a1y * tcy) + a1_dot_jr * r_x_t / eta2
+        rhs_t = b_t - (a1x * fx_ + a1y * fy_) - a1_dot_jr * tau_ / eta2
+        det = m11 * m22 - m12 * m21
+        lam = (rhs_n * m22 - m12 * rhs_t) / det
+        phi = (m11 * rhs_t - m21 * rhs_n) / det
+        ax_ = lam * nfx + phi * tcx + fx_
+        ay_ = lam * nfy + phi * tcy + fy_
+        wdot = (lam * r_x_n + phi * r_x_t + tau_) / eta2
+    else:
+        # frictionless (multiplier form) or sliding: the force lies along d = n_f - fs mu_c tc
+        sgn = 0.0 if fs == FS_NONE else (1.0 if fs == FS_SLIDE_POS else -1.0)
+        dx = nfx - sgn * mu_c * a1x / a1n
+        dy = nfy - sgn * mu_c * a1y / a1n
+        r_x_d = rx * dy - ry * dx
+        denom = (a1x * dy - a1y * dx) + a1_dot_r * r_x_d / eta2
+        denom0 = (a1x * nfy - a1y * nfx) + a1_dot_r * (rx * nfy - ry * nfx) / eta2
+        if denom * denom0 <= 1e-12 * denom0 * denom0:
+            consistent = 0.0  # friction makes the contact pull itself in: no sliding solution
+        lam = rhs_n / denom
+        phi = -sgn * mu_c * lam
+        ax_ = lam * dx + fx_
+        ay_ = lam * dy + fy_
+        wdot = (lam * r_x_d + tau_) / eta2
     out[3] = ax_
     out[4] = ay_
     out[5] = wdot
     out[6] = udot
     out[7] = sdot
-    return lam
+    return lam, phi, slip, consistent
 
 
 @njit(cache=True)
@@ -368,3 +425,160 @@ def initial_accelerations(y0, mode, k, model):
     else:
         lam = z[0] * nfx + z[1] * nfy
     return z[0], z[1], z[2], lam, iters
+
+
+START_OK = 0
+START_NO_MODE = 1  # no consistent contact mode from rest (Painleve-type)
+START_NOT_UNIQUE = 2  # several consistent modes (Painleve-type)
+START_NO_CONVERGENCE = 3
+
+
+@njit(cache=True)
+def _start_geometry(y0, mode, k, model):
+    fkind, fp, okind, verts, S = model[0], model[1], model[2], model[3], model[4]
+    theta = y0[2]
+    _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y0[6])
+    bx, by, _, _, _, _ = object_curve(okind, verts, S, mode, k, y0[7])
+    c = math.cos(theta)
+    sn = math.sin(theta)
+    rx = c * bx - sn * by
+    ry = sn * bx + c * by
+    return a1x, a1y, nfx, nfy, rx, ry
+
+
+@njit(cache=True)
+def _stick_start(y0, mode, k, model):
+    """Gauss's principle on the line where both the normal and the no-slip constraints hold.
+    Returns (ax, ay, wdot, lambda, phi, converged)."""
+    eta2, mug_a, acc = model[6], model[7], model[9]
+    theta = y0[2]
+    a1x, a1y, nfx, nfy, rx, ry = _start_geometry(y0, mode, k, model)
+    afx, afy = acc[0, 0], acc[0, 1]
+    cn = np.array([-a1y, a1x, a1x * rx + a1y * ry])
+    ct = np.array([a1x, a1y, -a1x * ry + a1y * rx])
+    bn = a1x * afy - a1y * afx
+    bt = a1x * afx + a1y * afy
+    # a point on the line (minimum M-norm) and its direction
+    minv = np.array([1.0, 1.0, 1.0 / eta2])
+    g11 = np.sum(cn * cn * minv)
+    g12 = np.sum(cn * ct * minv)
+    g22 = np.sum(ct * ct * minv)
+    det = g11 * g22 - g12 * g12
+    l1 = (bn * g22 - g12 * bt) / det
+    l2 = (g11 * bt - g12 * bn) / det
+    z = minv * (l1 * cn + l2 * ct)
+    d = np.array(
+        [cn[1] * ct[2] - cn[2] * ct[1], cn[2] * ct[0] - cn[0] * ct[2], cn[0] * ct[1] - cn[1] * ct[0]]
+    )
+    d /= math.sqrt(np.sum(d * d))
+    converged = True
+    if mug_a > 0.0:
+        # 1-D Newton on dPsi/dxi (Psi is strictly convex along the line)
+        scale = math.sqrt(np.sum(z * z * np.array([1.0, 1.0, eta2]))) + 1e-300
+        gscale = scale + mug_a * model[5][3].sum()
+        gd = 1e300
+        for _ in range(100):
+            _, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
+            gd = g0 * d[0] + g1 * d[1] + g2 * d[2]
+            if abs(gd) <= 1e-12 * gscale:
+                break
+            h = 1e-6 * scale
+            _, p0, p1, p2 = _gauss_objective(z + h * d, model, theta, mug_a)
+            _, m0, m1, m2 = _gauss_objective(z - h * d, model, theta, mug_a)
+            curv = ((p0 - m0) * d[0] + (p1 - m1) * d[1] + (p2 - m2) * d[2]) / (2 * h)
+            step = -gd / curv if curv > 0 else -gd
+            z = z + step * d
+            if abs(step) < 1e-15 * scale:
+                break
+        converged = abs(gd) <= 1e-9 * gscale
+    _, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
+    # grad Psi = lambda (n_f, r x n_f) + phi (t_c, r x t_c): read both off the force part
+    a1n = math.hypot(a1x, a1y)
+    lam = g0 * nfx + g1 * nfy
+    phi = (g0 * a1x + g1 * a1y) / a1n
+    return z[0], z[1], z[2], lam, phi, converged
+
+
+@njit(cache=True)
+def _slide_start(y0, mode, k, model, sgn, z0, lam0):
+    """The start from rest sliding with slip direction ``sgn``: Newton on
+    grad Psi(z) = lambda (d, r x d), alpha' x a + (alpha'.r) wdot = alpha' x a_f, with
+    d = n_f - sgn mu_c t_c. Returns (ax, ay, wdot, lambda, slip acceleration, converged)."""
+    eta2, mug_a, acc, mu_c = model[6], model[7], model[9], model[12]
+    theta = y0[2]
+    a1x, a1y, nfx, nfy, rx, ry = _start_geometry(y0, mode, k, model)
+    a1n = math.hypot(a1x, a1y)
+    afx, afy = acc[0, 0], acc[0, 1]
+    dx = nfx - sgn * mu_c * a1x / a1n
+    dy = nfy - sgn * mu_c * a1y / a1n
+    dv = np.array([dx, dy, rx * dy - ry * dx])
+    cn = np.array([-a1y, a1x, a1x * rx + a1y * ry])
+    bn = a1x * afy - a1y * afx
+    x = np.array([z0[0], z0[1], z0[2], lam0])
+    scale = math.sqrt(z0[0] ** 2 + z0[1] ** 2 + eta2 * z0[2] ** 2) + abs(lam0) + 1e-300
+
+    def residual(x):
+        _, g0, g1, g2 = _gauss_objective(x[:3], model, theta, mug_a)
+        return np.array([g0 - x[3] * dv[0], g1 - x[3] * dv[1], g2 - x[3] * dv[2], np.sum(cn * x[:3]) - bn])
+
+    r = residual(x)
+    converged = False
+    for _ in range(100):
+        rn = math.sqrt(np.sum(r * r))
+        if rn <= 1e-12 * scale:
+            converged = True
+            break
+        jac = np.zeros((4, 4))
+        h = 1e-7 * scale
+        for j in range(4):
+            e = np.zeros(4)
+            e[j] = h
+            jac[:, j] = (residual(x + e) - residual(x - e)) / (2 * h)
+        step = np.linalg.solve(jac, -r)
+        t = 1.0
+        for _ in range(40):
+            xn = x + t * step
+            rnew = residual(xn)
+            if math.sqrt(np.sum(rnew * rnew)) < (1 - 1e-4 * t) * rn:
+                break
+            t *= 0.5
+        x = xn
+        r = rnew
+    ct = np.array([a1x, a1y, -a1x * ry + a1y * rx])
+    slip_acc = (np.sum(ct * x[:3]) - (a1x * afx + a1y * afy)) / a1n
+    return x[0], x[1], x[2], x[3], slip_acc, converged
+
+
+@njit(cache=True)
+def start_from_rest(y0, mode, k, model):
+    """Accelerations and the finger-contact mode at the start from rest.
+
+    Returns (ax, ay, wdot, lambda, phi, fs, status). Frictionless finger: Gauss's principle
+    (:func:`initial_accelerations`), fs = FS_NONE. With finger friction every mode is tried:
+    sticking (Gauss's principle with the no-slip constraint too: consistent when
+    |phi| <= mu_c lambda) and sliding either way (consistent when lambda > 0 and the slip
+    accelerates the way friction opposes). Exactly one consistent mode is the start; none
+    or several is a Painleve-type start, reported in ``status`` and never guessed.
+    """
+    mu_c = model[12]
+    ax, ay, wdot, lam, iters = initial_accelerations(y0, mode, k, model)
+    if mu_c == 0.0:
+        st = START_OK if iters >= 0 else START_NO_CONVERGENCE
+        return ax, ay, wdot, lam, 0.0, FS_NONE, st
+    sx, sy, sw, slam, sphi, sok = _stick_start(y0, mode, k, model)
+    n_ok = 0
+    best = (sx, sy, sw, slam, sphi, FS_STICK)
+    stick_ok = sok and slam > 0.0 and abs(sphi) <= mu_c * slam
+    if stick_ok:
+        n_ok += 1
+    z0 = np.array([ax, ay, wdot])
+    for sgn in (1.0, -1.0):
+        px, py, pw, plam, pslip, pok = _slide_start(y0, mode, k, model, sgn, z0, lam)
+        if pok and plam > 0.0 and sgn * pslip > 0.0:
+            n_ok += 1
+            fs = FS_SLIDE_POS if sgn > 0 else FS_SLIDE_NEG
+            best = (px, py, pw, plam, -sgn * mu_c * plam, fs)
+    if n_ok == 1:
+        return best[0], best[1], best[2], best[3], best[4], best[5], START_OK
+    status = START_NO_MODE if n_ok == 0 else START_NOT_UNIQUE
+    return best[0], best[1], best[2], best[3], best[4], best[5], status

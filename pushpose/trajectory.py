@@ -60,8 +60,10 @@ class Trajectory:
     (n, 3) object centroid x, y (m) and orientation theta (deg, continuous); ``u`` (n,)
     contact on the finger (deg, or m for a line; NaN once contact is lost); ``s`` (n,) contact
     on the object boundary in [0, perimeter), m (NaN without contact); ``contact`` (n,) one of
-    :data:`CONTACT_MODES`; ``normal_force`` (n,) N. ``events`` are the contact changes and
-    ``meta`` what the backend records (version, settings, wall time, penetration...).
+    :data:`CONTACT_MODES`; ``normal_force`` (n,) N. ``events`` are the contact changes,
+    ``extra`` further per-row columns (n,) a backend reports (the analytic model's
+    ``tangential_force`` in N and ``finger_contact`` "stick"/"slide"), and ``meta`` what the
+    backend records (version, settings, wall time, penetration...).
     The arrays are read-only; the checks in ``__post_init__`` keep every trajectory sane.
     """
 
@@ -76,6 +78,7 @@ class Trajectory:
     scenario: str
     events: tuple[Event, ...] = ()
     meta: Mapping[str, Any] = field(default_factory=dict)
+    extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = len(np.asarray(self.t))
@@ -100,6 +103,14 @@ class Trajectory:
         bad = set(self.contact) - set(CONTACT_MODES)
         if bad:
             raise ValueError(f"Trajectory.contact has unknown modes {sorted(bad)}")
+        extra = {}
+        for name, col in dict(self.extra).items():
+            arr = np.array(col)
+            if arr.shape != (n,) or name in CSV_COLUMNS:
+                raise ValueError(f"Trajectory.extra[{name!r}] must be a new column of shape ({n},)")
+            arr.setflags(write=False)
+            extra[name] = arr
+        object.__setattr__(self, "extra", MappingProxyType(extra))
         object.__setattr__(self, "events", tuple(self.events))
         object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
 
@@ -131,6 +142,7 @@ class Trajectory:
                 "s": self.s,
                 "contact": self.contact.astype(str),
                 "normal_force": self.normal_force,
+                **{k: (v.astype(str) if v.dtype == object else v) for k, v in self.extra.items()},
             }
         )
 
