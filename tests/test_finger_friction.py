@@ -4,6 +4,7 @@ sticking push against an independent rolling formulation."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -58,7 +59,7 @@ def _cumint(f, t, breaks):
     cut = [0] + [int(np.searchsorted(t, b)) for b in breaks] + [len(t)]
     out = np.zeros_like(f, dtype=float)
     total = np.zeros(f.shape[1:])
-    for a, b in zip(cut[:-1], cut[1:], strict=True):
+    for a, b in itertools.pairwise(cut):
         if b - a < 2:
             continue
         if a > 0:  # across the gap before this piece
@@ -184,7 +185,7 @@ def _rolling_oracle(sc, times):
 
     def rhs(t, y):
         th, om = y
-        R, w, A, dA = geometry(th)
+        _R, _w, A, dA = geometry(th)
         v = A * om + model.motion.velocity(t)
         F, tau = friction(th, v, om)
         acc = (A @ (F - model.motion.acceleration(t) - dA * om * om) + tau) / (A @ A + eta2)
