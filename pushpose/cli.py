@@ -108,8 +108,10 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     from pushpose.regress import baseline_payload, check_baseline, check_gate, load_metrics, write_junit
     from pushpose.runner import run_scenarios
 
-    files = [t for t in args.targets if not Path(t).is_dir()]
-    dirs = [Path(t) for t in args.targets if Path(t).is_dir()]
+    # run folders and metrics.csv files are read; scenario files are run
+    is_metrics = [Path(t).is_dir() or t.endswith(".csv") for t in args.targets]
+    files = [t for t, m in zip(args.targets, is_metrics, strict=True) if not m]
+    dirs = [Path(t) for t, m in zip(args.targets, is_metrics, strict=True) if m]
     tables = [load_metrics(d) for d in dirs]
     if files:
         if args.out:
@@ -206,6 +208,75 @@ def _cmd_table1(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from pushpose.experiment import (
+        DEFAULT_BACKENDS,
+        DEFAULT_SCENARIOS,
+        DEFAULT_SIGMAS_DEG,
+        feasible_poses,
+        run_experiment,
+        summarize,
+    )
+
+    samples = args.samples
+    if samples is not None and samples < 1:
+        raise ScenarioError(f"--samples must be >= 1, got {samples}", key="--samples")
+    if samples is None and args.quick:
+        samples = 8
+    t0 = time.perf_counter()
+    df = run_experiment(
+        args.out,
+        scenarios=args.scenarios or DEFAULT_SCENARIOS,
+        backends=args.backends or DEFAULT_BACKENDS,
+        sigmas_deg=args.sigmas if args.sigmas is not None else DEFAULT_SIGMAS_DEG,
+        samples=samples,
+        seed=args.seed,
+        progress=not args.quiet,
+        workers=args.workers,
+    )
+    for _, r in summarize(df).iterrows():
+        print(
+            f"{r['scenario']:<18} {r['backend']:<9} sigma {r['sigma_deg']:4.2f} deg  "
+            f"{r['success']:>3}/{r['with_data']:<3} {100 * r['success_ratio']:5.1f} % success  "
+            f"(ambiguous {r['ambiguous']}, wrong {r['wrong']}, not found {r['not_found']}, "
+            f"no data {r['no_data']})"
+        )
+    if not args.no_feasible:
+        poses = feasible_poses(args.out, backends=args.backends or DEFAULT_BACKENDS, workers=args.workers)
+        for backend, g in poses.groupby("backend", sort=False):
+            listed = ", ".join(f"{100 * v:.2f}" for v in g["s0"])
+            print(f"feasible poses from u(T) alone, s0 = 11 cm, {backend}: {len(g)} (s0 = {listed} cm)")
+    print(
+        f"experiment: {df.attrs['pushes']} pushes ({df.attrs['pushes_computed']} computed) in "
+        f"{time.perf_counter() - t0:.1f} s -> {args.out}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _cmd_converge(args: argparse.Namespace) -> int:
+    from pushpose.convergence import QUICK, run_study
+
+    options = dict(QUICK) if args.quick else {}
+    t0 = time.perf_counter()
+    df = run_study(
+        args.out,
+        engines=tuple(args.engines or ("pymunk", "mujoco")),
+        recipes=args.recipes,
+        progress=not args.quiet,
+        **options,
+    )
+    out = Path(args.out)
+    print((out / "convergence.md").read_text(encoding="utf-8"), end="")
+    failed = int((df["status"] != "ok").sum())
+    print(
+        f"convergence study: {len(df)} rows, {failed} failed, in {time.perf_counter() - t0:.1f} s "
+        f"-> {out / 'convergence.csv'}, .md, .png",
+        file=sys.stderr,
+    )
+    return 0
+
+
 def _cmd_example(args: argparse.Namespace) -> int:
     from importlib import resources
 
@@ -286,6 +357,55 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="local Dask workers (default: one per core)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_table1)
+
+    p = sub.add_parser(
+        "experiment", help="sense poses from engine pushes with sensor noise (the robot experiment stand-in)"
+    )
+    p.add_argument("--out", required=True, help="output folder (pushes are kept there and reused)")
+    p.add_argument(
+        "--scenario",
+        action="append",
+        dest="scenarios",
+        help="scenario file (repeat; default: the Figure 5 triangle and the hexagon)",
+    )
+    p.add_argument(
+        "--backend",
+        action="append",
+        dest="backends",
+        help="backend (repeat; default: analytic, pymunk, mujoco)",
+    )
+    p.add_argument(
+        "--sigma",
+        action="append",
+        dest="sigmas",
+        type=float,
+        metavar="DEG",
+        help="sensor noise sigma in deg (repeat; default 0, 0.5, 1)",
+    )
+    p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
+    p.add_argument("--quick", action="store_true", help="8 samples per scenario unless --samples is given")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default 2)")
+    p.add_argument("--no-feasible", action="store_true", help="skip the feasible poses of s0 = 11 cm")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_experiment)
+
+    p = sub.add_parser(
+        "converge", help="convergence study: error against support points and time step, with wall time"
+    )
+    p.add_argument("--out", required=True, help="output folder (convergence.csv, .md, .png)")
+    p.add_argument(
+        "--engine", action="append", dest="engines", help="engine to study (repeat; default: pymunk, mujoco)"
+    )
+    p.add_argument(
+        "--recipe",
+        action="append",
+        dest="recipes",
+        help="support recipe to study (repeat; default: each engine's default and naive recipes)",
+    )
+    p.add_argument("--quick", action="store_true", help="one sample and fewer N and dt values (smoke run)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_converge)
 
     p = sub.add_parser("example", help="print a commented example scenario")
     p.set_defaults(func=_cmd_example)
