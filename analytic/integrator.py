@@ -22,7 +22,6 @@ import math
 
 import numpy as np
 from numba import njit
-from scipy.integrate._ivp.rk import RK45
 
 from pushpose.analytic.kernels import (
     EDGE,
@@ -39,11 +38,33 @@ from pushpose.analytic.kernels import (
 
 __all__ = ["EV_CONTACT_LOST", "EV_EDGE_TO_VERTEX", "EV_OFF_END", "EV_REST", "EV_VERTEX_TO_EDGE", "integrate"]
 
-_A = np.ascontiguousarray(RK45.A, dtype=float)
-_B = np.ascontiguousarray(RK45.B, dtype=float)
-_C = np.ascontiguousarray(RK45.C, dtype=float)
-_E = np.ascontiguousarray(RK45.E, dtype=float)
-_P = np.ascontiguousarray(RK45.P, dtype=float)
+# The Dormand-Prince 5(4) tableau with its dense-output polynomial, exactly as
+# scipy.integrate.RK45 has it (a test checks they are identical; spelt out here so that
+# starting the model does not import scipy.integrate).
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [1 / 5, 0.0, 0.0, 0.0, 0.0],
+        [3 / 40, 9 / 40, 0.0, 0.0, 0.0],
+        [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    ]
+)
+_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+_P = np.array(
+    [
+        [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0.0, 0.0, 0.0, 0.0],
+        [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+        [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+        [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ]
+)
 
 EV_EDGE_TO_VERTEX = 1
 EV_VERTEX_TO_EDGE = 2

@@ -273,11 +273,12 @@ def _find_roots(s_grid, piece, r1, wrap, perimeter, residual_fn, tolerance) -> l
     return roots
 
 
-def _bands(s_grid, piece, u_scan, targets, tolerance, pusher) -> list[float]:
+def _bands(s_grid, piece, u_scan, targets, tolerance, residuals_fn) -> list[float]:
     """Starts inside bands of s0 where the first contact barely changes (|r1| <= tolerance at
     three or more neighbouring scan points, for example a push that hardly turns the object).
     Every s0 there fits the first contact, so the later contacts decide: in each band, the
-    minimum of the largest residual over all contacts, found on direct pushes."""
+    minimum of the largest residual over all contacts, ``residuals_fn(s0) -> (k,)`` (direct
+    pushes, or the table's interpolants)."""
     r = u_scan - targets[None, :]
     inside = np.isfinite(r[:, 0]) & (np.abs(r[:, 0]) <= tolerance)
     out: list[float] = []
@@ -296,7 +297,7 @@ def _bands(s_grid, piece, u_scan, targets, tolerance, pusher) -> list[float]:
             lo, hi = s_grid[max(k - 1, i)], s_grid[min(k + 1, j)]
 
             def objective(x: float) -> float:
-                res = pusher.residuals(x)
+                res = residuals_fn(x)
                 return float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else 1e9
 
             best = optimize.minimize_scalar(
@@ -337,15 +338,21 @@ def sense_model(
         u_scan = push_many(model, s_grid, np.concatenate([[0.0], times]), **settings).u[:, 1:]
         pusher.count += len(s_grid)
         residual_fn = pusher.first
+        residuals_fn = pusher.residuals
     else:
         s_grid, piece = table.s0, table.piece
         u_scan = table.lookup(times)
         residual_fn = table.interpolant(times[0], targets[0])
+        per_time = [table.interpolant(t, u) for t, u in zip(times, targets, strict=True)]
+
+        def residuals_fn(x: float) -> np.ndarray:
+            return np.array([f(x) for f in per_time])
+
     _check_reachable(model, times, targets, u_scan, tolerance)
     r1 = u_scan[:, 0] - targets[0]
     wrap = not isinstance(model.shape, PolygonShape)
     roots = _find_roots(s_grid, piece, r1, wrap, model.shape.perimeter, residual_fn, tolerance)
-    roots += _bands(s_grid, piece, u_scan, targets, tolerance, pusher)
+    roots += _bands(s_grid, piece, u_scan, targets, tolerance, residuals_fn)
 
     # a sign change across a jump of u(s0) (an unstable start that turns either way) is
     # not a root: keep only points where the first residual really vanishes, on a push

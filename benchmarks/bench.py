@@ -38,7 +38,8 @@ OUT = ROOT / "reports" / "bench" / "results.json"
 PAPER = {
     "friction_polygon_eval": 0.15,
     "friction_ellipse_eval": 2.0,
-    "sense_direct": 5.06 * 60,  # ellipse-polygon, per test (frictionless)
+    "sense_direct": 65 * 3600 / 105,  # one frictional polygon test (65 h for 105 tests)
+    "table1_full_run": 1000 * 1.11 * 60 + 1000 * 1.51 * 60 + 200 * 5.06 * 60 + 65 * 3600,
 }
 
 
@@ -83,6 +84,32 @@ def friction_eval(shape) -> dict[str, float]:
     _friction_loop(*args, 10)
     res = repeat(lambda: _friction_loop(*args, n), runs=15)
     return {k: (v / n if k.endswith("_s") else v) for k, v in res.items()}
+
+
+def table1_peak_memory() -> dict[str, float]:
+    """The whole ``pushpose table1`` run in a fresh process: wall time, and the peak of the
+    summed resident memory of its whole process tree (client, scheduler, workers), sampled
+    every 50 ms."""
+    import psutil
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "pushpose.cli", "table1", "--out", tmp, "--quiet"]
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        root = psutil.Process(proc.pid)
+        peak = 0
+        while proc.poll() is None:
+            try:
+                procs = [root, *root.children(recursive=True)]
+                peak = max(peak, sum(p.memory_info().rss for p in procs if p.is_running()))
+            except psutil.Error:
+                pass
+            time.sleep(0.05)
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise RuntimeError("table1 failed")
+    return {"median_s": wall, "iqr_s": 0.0, "min_s": wall, "max_s": wall, "runs": 1,
+            "peak_memory_mb": peak / 2**20}
 
 
 def triangle() -> pushpose.Scenario:
@@ -135,6 +162,9 @@ def main() -> int:
         imp = [sys.executable, "-c", "import pushpose"]
         results["cold_start_import"] = repeat(lambda: subprocess.run(imp, check=True), runs=5)
 
+    if "--no-table1" not in sys.argv:
+        results["table1_full_run"] = table1_peak_memory()
+
     med = {k: v["median_s"] for k, v in results.items()}
     ratios = {
         "mujoco_over_analytic": med["push_mujoco"] / med["push_analytic"],
@@ -161,7 +191,8 @@ def main() -> int:
         paper = PAPER.get(key)
         p = f"{paper:>10.3g}s" if paper else f"{'':>11}"
         ratio = f"{paper / r['median_s']:>11.3g}x" if paper else ""
-        print(f"{key:<24}{_fmt(r['median_s']):>12}{_fmt(r['iqr_s']):>11}{p}{ratio}")
+        mem = f"   peak memory {r['peak_memory_mb']:.0f} MB" if "peak_memory_mb" in r else ""
+        print(f"{key:<24}{_fmt(r['median_s']):>12}{_fmt(r['iqr_s']):>11}{p}{ratio}{mem}")
     for key, value in ratios.items():
         print(f"{key:<24}{value:>11.1f}x")
     print(f"-> {OUT}")

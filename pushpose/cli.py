@@ -277,6 +277,13 @@ def _cmd_converge(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    from pushpose.analytic.warmup import warmup
+
+    print(f"analytic model compiled or loaded from the cache in {warmup():.1f} s", file=sys.stderr)
+    return 0
+
+
 def _cmd_example(args: argparse.Namespace) -> int:
     from importlib import resources
 
@@ -406,6 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="one sample and fewer N and dt values (smoke run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_converge)
+
+    p = sub.add_parser("warmup", help="compile the analytic model once (numba caches it on disk)")
+    p.set_defaults(func=_cmd_warmup)
 
     p = sub.add_parser("example", help="print a commented example scenario")
     p.set_defaults(func=_cmd_example)

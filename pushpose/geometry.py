@@ -25,8 +25,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import special
-
 from pushpose.errors import ScenarioError
 
 __all__ = [
@@ -259,6 +257,8 @@ class EllipseShape(ObjectShape):
 
     def arc_length(self, t: float | Array) -> Array:
         """Arc length s(t) from (a, 0) to parametric angle t (rad), any real t."""
+        from scipy import special  # imported here: most runs never need it
+
         t = np.asarray(t, dtype=float)
         a, b = self.a, self.b
         if a >= b:

@@ -147,9 +147,39 @@ class Trajectory:
         )
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the contract's CSV atomically (the file appears whole or not at all)."""
-        text = self.to_dataframe().to_csv(index=False, float_format="%.12g", na_rep="")
-        atomic_write_text(Path(path), text)
+        """Write the contract's CSV atomically (the file appears whole or not at all).
+
+        Written with the standard library (no pandas import on the command line's path):
+        numbers with 12 significant digits, empty cells for NaN."""
+        import csv
+        import io
+
+        columns = {
+            "t": self.t,
+            "finger_x": self.finger[:, 0],
+            "finger_y": self.finger[:, 1],
+            "x": self.pose[:, 0],
+            "y": self.pose[:, 1],
+            "theta": self.pose[:, 2],
+            "u": self.u,
+            "s": self.s,
+            "contact": self.contact,
+            "normal_force": self.normal_force,
+            **dict(self.extra),
+        }
+
+        def cell(v: Any) -> str:
+            if isinstance(v, str):
+                return v
+            f = float(v)
+            return "" if math.isnan(f) else f"{f:.12g}"
+
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(columns)
+        for i in range(len(self.t)):
+            writer.writerow([cell(col[i]) for col in columns.values()])
+        atomic_write_text(Path(path), buf.getvalue())
 
     def events_of(self, kind: str) -> list[Event]:
         return [e for e in self.events if e.kind == kind]

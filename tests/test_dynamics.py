@@ -323,3 +323,12 @@ def test_polygon_contact_slides_onto_a_vertex_with_continuous_motion():
             assert abs(pl[2] - pr[2]) < 1e-6 * max(1.0, abs(pl[2]))
     rate_jump = np.polyfit(t[right], u[right], 3)[2] - np.polyfit(t[left], u[left], 3)[2]
     assert abs(rate_jump) > 1e-3
+
+
+def test_the_integrators_tableau_is_scipys_dormand_prince():
+    from scipy.integrate._ivp.rk import RK45
+
+    from pushpose.analytic import integrator
+
+    for name in "ABCEP":
+        np.testing.assert_array_equal(getattr(integrator, f"_{name}"), getattr(RK45, name))
