@@ -277,6 +277,25 @@ def _cmd_converge(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_assumptions(args: argparse.Namespace) -> int:
+    from importlib import resources
+
+    from pushpose.assumptions import run_assumption_costs
+
+    if args.samples < 1:
+        raise ScenarioError("must be >= 1", key="--samples")
+    scenario = args.scenario or str(resources.files("pushpose.scenarios").joinpath("figure5-triangle.toml"))
+    summary = run_assumption_costs(
+        args.out,
+        scenario=scenario,
+        sigmas_deg=tuple(args.sigma or (0.0, 0.5)),
+        samples=args.samples,
+        progress=not args.quiet,
+    )
+    print(summary.to_string(index=False))
+    return 0
+
+
 def _cmd_warmup(args: argparse.Namespace) -> int:
     from pushpose.analytic.warmup import warmup
 
@@ -413,6 +432,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="one sample and fewer N and dt values (smoke run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_converge)
+
+    p = sub.add_parser(
+        "assumptions",
+        help="what the paper's assumptions (frictionless finger, uniform pressure) cost the sensing",
+    )
+    p.add_argument("--out", default="reports/assumptions", help="output folder")
+    p.add_argument("--scenario", default=None, help="scenario (default: the bundled Figure 5 triangle)")
+    p.add_argument("--samples", type=int, default=30, help="initial contacts around the boundary")
+    p.add_argument(
+        "--sigma", action="append", type=float, help="sensor noise, deg (repeat; default 0 and 0.5)"
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_assumptions)
 
     p = sub.add_parser("warmup", help="compile the analytic model once (numba caches it on disk)")
     p.set_defaults(func=_cmd_warmup)

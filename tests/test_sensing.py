@@ -206,3 +206,12 @@ def test_sense_cli_scenario_without_motion(tmp_path, capsys):
     code = main(["sense", str(path), "--contact", "0.5:80", "--json"])
     err = capsys.readouterr().err
     assert code == 2 and "motion" in err and str(path) in err
+
+
+def test_table_key_depends_on_finger_friction(tmp_path, monkeypatch):
+    from pushpose.analytic.table import table_key
+    from pushpose.scenario import ContactSpec
+
+    sc = dataclasses.replace(bundled("figure5-triangle"), sweep=None)
+    rough = dataclasses.replace(sc, contact=ContactSpec(mu=0.213))
+    assert table_key(build_model(sc), 3000.0, 0.002, {}) != table_key(build_model(rough), 3000.0, 0.002, {})
