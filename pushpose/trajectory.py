@@ -126,35 +126,9 @@ class Trajectory:
     def in_contact(self) -> NDArray[np.bool_]:
         return self.contact != "none"
 
-    def to_dataframe(self):
-        """The rows as a pandas DataFrame with the contract's CSV columns."""
-        import pandas as pd
-
-        return pd.DataFrame(
-            {
-                "t": self.t,
-                "finger_x": self.finger[:, 0],
-                "finger_y": self.finger[:, 1],
-                "x": self.pose[:, 0],
-                "y": self.pose[:, 1],
-                "theta": self.pose[:, 2],
-                "u": self.u,
-                "s": self.s,
-                "contact": self.contact.astype(str),
-                "normal_force": self.normal_force,
-                **{k: (v.astype(str) if v.dtype == object else v) for k, v in self.extra.items()},
-            }
-        )
-
-    def to_csv(self, path: str | Path) -> None:
-        """Write the contract's CSV atomically (the file appears whole or not at all).
-
-        Written with the standard library (no pandas import on the command line's path):
-        numbers with 12 significant digits, empty cells for NaN."""
-        import csv
-        import io
-
-        columns = {
+    def columns(self) -> dict[str, NDArray[Any]]:
+        """The contract's CSV columns in order (each (n,)), then the backend's extra columns."""
+        return {
             "t": self.t,
             "finger_x": self.finger[:, 0],
             "finger_y": self.finger[:, 1],
@@ -167,6 +141,24 @@ class Trajectory:
             "normal_force": self.normal_force,
             **dict(self.extra),
         }
+
+    def to_dataframe(self):
+        """The rows as a pandas DataFrame: :meth:`columns`, text columns as str."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            {k: (v.astype(str) if v.dtype == object else v) for k, v in self.columns().items()}
+        )
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write the contract's CSV atomically (the file appears whole or not at all).
+
+        Written with the standard library (no pandas import on the command line's path):
+        numbers with 12 significant digits, empty cells for NaN."""
+        import csv
+        import io
+
+        columns = self.columns()
 
         def cell(v: Any) -> str:
             if isinstance(v, str):
