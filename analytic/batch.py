@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from pushpose.analytic.integrator import integrate
-from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, START_OK, start_from_rest
+from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, START_OK, seeded_state, start_from_rest
 from pushpose.analytic.model import PushModel
 from pushpose.analytic.solve import _FORMS
 from pushpose.geometry import EllipseShape, PolygonShape
@@ -104,13 +104,7 @@ def _run_batch(
         if start != START_OK or not lam > 0.0:
             status[i] = STATUS_NO_START
             continue
-        y = y0.copy()
-        y[0] += 0.5 * ax * delay * delay
-        y[1] += 0.5 * ay * delay * delay
-        y[2] += 0.5 * wdot * delay * delay
-        y[3] = ax * delay
-        y[4] = ay * delay
-        y[5] = wdot * delay
+        y = seeded_state(y0, ax, ay, wdot, delay)
         res = integrate(
             arrays, form, y, modes[i], ks[i], fs0, delay, t_grid, rtol, atol, h_max, line_half, max_steps
         )

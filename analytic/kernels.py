@@ -427,6 +427,21 @@ def initial_accelerations(y0, mode, k, model):
     return z[0], z[1], z[2], lam, iters
 
 
+@njit(cache=True)
+def seeded_state(y0, ax, ay, wdot, delay):
+    """The state at t = delay after a start from rest with accelerations (ax, ay, wdot):
+    positions to second order, velocities to first (the integration starts there, where the
+    friction directions are those of the velocity field)."""
+    y = y0.copy()
+    y[0] += 0.5 * ax * delay * delay
+    y[1] += 0.5 * ay * delay * delay
+    y[2] += 0.5 * wdot * delay * delay
+    y[3] = ax * delay
+    y[4] = ay * delay
+    y[5] = wdot * delay
+    return y
+
+
 START_OK = 0
 START_NO_MODE = 1  # no consistent contact mode from rest (Painleve-type)
 START_NOT_UNIQUE = 2  # several consistent modes (Painleve-type)

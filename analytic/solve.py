@@ -13,6 +13,7 @@ from pushpose.analytic.kernels import (
     START_NO_CONVERGENCE,
     START_NO_MODE,
     START_NOT_UNIQUE,
+    seeded_state,
     start_from_rest,
 )
 from pushpose.analytic.model import PushModel
@@ -87,11 +88,7 @@ def solve_push(
     if lam0 <= 0.0:
         raise BackendError("the finger does not press on the object at the start", kind="lost_contact", t=0.0)
     d = start_delay
-    y = model.y0.copy()
-    y[0] += 0.5 * ax * d * d
-    y[1] += 0.5 * ay * d * d
-    y[2] += 0.5 * wdot * d * d
-    y[3:6] = (ax * d, ay * d, wdot * d)
+    y = seeded_state(model.y0, ax, ay, wdot, d)
     (Y, modes, ks, lams, phis, fss, n_fill, ev_t, ev_kind, ev_from, ev_to, _n_ev, status, steps, nrhs) = (
         integrate(
             arrays,
