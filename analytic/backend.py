@@ -67,7 +67,7 @@ def _overlaps(model: PushModel, finger_xy: np.ndarray, pose: np.ndarray) -> bool
 def solution_to_trajectory(sol: PushSolution, backend: str = "analytic") -> Trajectory:
     """Convert a kernel solution to a :class:`Trajectory` in the contract's units."""
     model = sol.model
-    Y, modes, lams, phis, fss = sol.Y, sol.modes, sol.lams, sol.phis, sol.fss
+    Y, modes, lams, phis, fss = model.to_contract(sol.Y), sol.modes, sol.lams, sol.phis, sol.fss
     n = len(sol.t)
     events = []
     for t, kind, a, b in zip(sol.ev_t, sol.ev_kind, sol.ev_from, sol.ev_to, strict=True):

@@ -72,7 +72,7 @@ def initial_states(model: PushModel, s0: np.ndarray) -> tuple[np.ndarray, np.nda
         Y0[:, 7] = shape.param_of_s(s0)
         ks = np.zeros(n, dtype=np.int64)
         modes = np.full(n, SMOOTH, dtype=np.int64)
-    return Y0, modes, ks.astype(np.int64)
+    return model.to_kernel(Y0), modes, ks.astype(np.int64)
 
 
 @njit(cache=True, nogil=True)
@@ -175,4 +175,5 @@ def push_many(
             list(
                 pool.map(lambda k: _run_batch(*args, bounds[k], bounds[k + 1], *outs), range(len(bounds) - 1))
             )
+    X, YY = model.contract_xy(X, YY, TH)
     return BatchResult(s0, t_grid, U, TH, X, YY, status)

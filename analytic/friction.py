@@ -1,4 +1,4 @@
-"""Support friction of a planar body under uniform pressure, compiled.
+"""Support friction of a planar body under uniform or non-uniform pressure, compiled.
 
 For a body whose points move with the body-frame velocity field v_p = v_b + omega J p
 (p in the body frame, centroid at the origin), the friction force is
@@ -20,12 +20,28 @@ Evaluation (see ``docs/physics.md``):
 * far field (and pure translation, omega = 0): a fixed tensor-product Gauss area rule on
   the velocity field itself, exact to rounding there because the integrand is smooth over
   the body and the closed form would cancel digits like (|c| / size)^2.
+
+Non-uniform support pressure (``[plane.pressure]``, :mod:`pushpose.pressure`): the same
+integrals with the pressure p(q) as weight, normalised so that int p dA = A (the kernels
+multiply by mu g / A), q about the centre of mass (the kernel frame):
+
+* ``OBJ_POINTS``: k support points q_i with loads w_i (sum A): finite sums
+  Fint = sum w_i v_hat_i, Tint = sum w_i q_i x v_hat_i, Phi = sum w_i |v_i|, where each
+  point is a *soft point contact* of torsional radius ``eps`` (``dens[3]``, m):
+  |v_i| is replaced by sqrt(|v_i|^2 + eps^2 omega^2), so it also resists spinning about
+  itself like a foot of that size (the elliptic limit surface of a soft contact). It keeps
+  the friction continuous when the rotation centre crosses a support point, where a
+  pushed tripod can pivot; eps = 0 is the bare point sum;
+* ``OBJ_LINEAR``: a polygon whose density, hence pressure, is linear,
+  p(q) = rho0 + g.q (``dens[0:3]``): the near field in closed form by the divergence
+  theorem (per edge int |r|, int tau |r| and int |r|^3 along the edge, see
+  :func:`_polygon_near_linear`), the far field by the area rule with the weights times p.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -37,6 +53,7 @@ __all__ = [
     "FAR_FIELD",
     "FrictionData",
     "friction_data",
+    "friction_density",
     "friction_eval",
     "friction_integrals",
     "friction_kernel",
@@ -55,16 +72,26 @@ GRADING = 0.15
 
 OBJ_POLYGON = 0
 OBJ_ELLIPSE = 1
+OBJ_POINTS = 2
+OBJ_LINEAR = 3
+
+#: dens of a uniform pressure: (rho0, gx, gy, eps) unused.
+_NO_DENSITY = np.zeros(4)
 
 
 @dataclass(frozen=True, eq=False)
 class FrictionData:
     """Arrays the compiled kernel needs for one shape.
 
-    ``kind``: 0 polygon, 1 ellipse. ``verts`` (n, 2) CCW polygon vertices (for an ellipse,
-    one row (a, b)). ``area_pts`` (m, 2), ``area_w`` (m,) far-field area rule (weights sum
-    to the area). ``radius``: largest boundary distance from the centroid, m.
-    ``gl_x``, ``gl_w``: Gauss-Legendre rule on [0, 1] for the ellipse panels.
+    ``kind``: 0 polygon, 1 ellipse (uniform pressure), 2 point supports, 3 polygon with a
+    linear pressure. ``verts`` (n, 2) CCW polygon vertices (for an ellipse, one row (a, b)).
+    ``area_pts`` (m, 2), ``area_w`` (m,) far-field area rule with the pressure in the
+    weights (they sum to the area); for point supports the points and their loads (scaled
+    to sum to the area). ``radius``: largest boundary distance from the origin, m.
+    ``gl_x``, ``gl_w``: Gauss-Legendre rule on [0, 1] for the ellipse panels. ``dens`` (4,):
+    (rho0, gx, gy, eps): the linear pressure rho0 + g.q (kind 3; mean 1 over the area) and
+    the point supports' torsional radius eps, m (kind 2); zeros otherwise.
+    Everything is in the kernel frame, whose origin is the centre of mass.
     """
 
     kind: int
@@ -74,10 +101,20 @@ class FrictionData:
     radius: float
     gl_x: Array
     gl_w: Array
+    dens: Array = field(default_factory=lambda: np.zeros(4))
 
     def packed(self) -> tuple:
         """The tuple :func:`friction_eval` takes (what the compiled model carries)."""
-        return (self.kind, self.verts, self.area_pts, self.area_w, self.radius, self.gl_x, self.gl_w)
+        return (
+            self.kind,
+            self.verts,
+            self.area_pts,
+            self.area_w,
+            self.radius,
+            self.gl_x,
+            self.gl_w,
+            np.ascontiguousarray(self.dens, dtype=float),
+        )
 
 
 def _gauss01(n: int) -> tuple[Array, Array]:
@@ -85,24 +122,58 @@ def _gauss01(n: int) -> tuple[Array, Array]:
     return 0.5 * (x + 1.0), 0.5 * w
 
 
-def friction_data(shape: ObjectShape) -> FrictionData:
-    """Precompute the quadrature nodes for ``shape`` (polygon or ellipse)."""
+def _fan_rule(v: Array, gx: Array, gw: Array) -> tuple[Array, Array]:
+    """Area rule on the polygon ``v`` (n, 2) CCW: a collapsed (Duffy) tensor Gauss rule on
+    each fan triangle (0, A, B) about the origin (which must be inside)."""
+    pts, wts = [], []
+    xi, eta = np.meshgrid(gx, gx, indexing="ij")
+    wxy = np.outer(gw, gw)
+    for a_vec, b_vec in zip(v, np.roll(v, -1, axis=0), strict=True):
+        det = a_vec[0] * b_vec[1] - a_vec[1] * b_vec[0]
+        l1 = xi * (1.0 - eta)  # weight of A
+        l2 = xi * eta  # weight of B
+        p = l1[..., None] * a_vec + l2[..., None] * b_vec
+        pts.append(p.reshape(-1, 2))
+        wts.append((wxy * xi * det).reshape(-1))
+    return np.vstack(pts), np.concatenate(wts)
+
+
+def friction_data(shape: ObjectShape, pressure=None) -> FrictionData:
+    """Precompute the quadrature nodes for ``shape`` (polygon or ellipse).
+
+    ``pressure`` (a :class:`pushpose.pressure.SupportPressure`, default uniform) selects the
+    kind; the data are then in the kernel frame, origin at the centre of mass
+    (``pressure.com`` in the body frame).
+    """
     gx, gw = _gauss01(AREA_ORDER)
     px, pw = _gauss01(PANEL_ORDER)
+    pkind = "uniform" if pressure is None else pressure.kind
+    if pkind == "points":
+        verts = (
+            np.ascontiguousarray(shape.vertices, dtype=float)
+            if isinstance(shape, PolygonShape)
+            else np.array([[shape.a, shape.b]])
+        )
+        q = np.ascontiguousarray(pressure.points - pressure.com, dtype=float)
+        loads = np.ascontiguousarray(pressure.weights * (shape.area / pressure.weights.sum()))
+        dens = np.array([0.0, 0.0, 0.0, float(pressure.torsion_radius)])
+        return FrictionData(OBJ_POINTS, verts, q, loads, shape.radius(), px, pw, dens)
+    if pkind == "linear":
+        if not isinstance(shape, PolygonShape):
+            raise TypeError("a linear pressure is modelled on polygons only")
+        com = np.asarray(pressure.com, dtype=float)
+        g = np.asarray(pressure.gradient, dtype=float)
+        v = np.ascontiguousarray(shape.vertices - com, dtype=float)
+        pts, wts = _fan_rule(v, gx, gw)
+        rho0 = 1.0 + float(g @ com)
+        wts = wts * (rho0 + pts @ g)
+        dens = np.array([rho0, g[0], g[1], 0.0])
+        radius = float(np.max(np.linalg.norm(v, axis=1)))
+        return FrictionData(OBJ_LINEAR, v, pts, np.ascontiguousarray(wts), radius, px, pw, dens)
     if isinstance(shape, PolygonShape):
         v = np.ascontiguousarray(shape.vertices, dtype=float)
-        pts, wts = [], []
-        # fan triangles (0, A, B); collapsed (Duffy) tensor Gauss rule on each
-        xi, eta = np.meshgrid(gx, gx, indexing="ij")
-        wxy = np.outer(gw, gw)
-        for a_vec, b_vec in zip(v, np.roll(v, -1, axis=0), strict=True):
-            det = a_vec[0] * b_vec[1] - a_vec[1] * b_vec[0]
-            l1 = xi * (1.0 - eta)  # weight of A
-            l2 = xi * eta  # weight of B
-            p = l1[..., None] * a_vec + l2[..., None] * b_vec
-            pts.append(p.reshape(-1, 2))
-            wts.append((wxy * xi * det).reshape(-1))
-        return FrictionData(OBJ_POLYGON, v, np.vstack(pts), np.concatenate(wts), shape.radius(), px, pw)
+        pts, wts = _fan_rule(v, gx, gw)
+        return FrictionData(OBJ_POLYGON, v, pts, wts, shape.radius(), px, pw)
     if isinstance(shape, EllipseShape):
         # polar rule on the unit disc mapped to the ellipse: Gauss in r, trapezoid in angle
         n_phi = 4 * AREA_ORDER
@@ -233,11 +304,101 @@ def _ellipse_near(a, b, cx, cy, gl_x, gl_w):
 
 
 @njit(cache=True)
-def friction_kernel(kind, verts, area_pts, area_w, radius, gl_x, gl_w, vbx, vby, w):
+def _edge_moments(x0: float, x1: float, h: float) -> tuple[float, float, float]:
+    """(int r, int x r, int r^3) dx over [x0, x1] with r = sqrt(x^2 + h^2)."""
+    h2 = h * h
+    r0 = math.sqrt(x0 * x0 + h2)
+    r1 = math.sqrt(x1 * x1 + h2)
+    i1 = _edge_integral(x0, x1, h)
+    ix = (r1 * r1 * r1 - r0 * r0 * r0) / 3.0
+    if h == 0.0:
+        i3 = 0.25 * (x1 * x1 * x1 * abs(x1) - x0 * x0 * x0 * abs(x0))
+    else:
+        ah = abs(h)
+        i3 = 0.125 * (
+            x1 * (2.0 * x1 * x1 + 5.0 * h2) * r1
+            - x0 * (2.0 * x0 * x0 + 5.0 * h2) * r0
+            + 3.0 * h2 * h2 * (math.asinh(x1 / ah) - math.asinh(x0 / ah))
+        )
+    return i1, ix, i3
+
+
+@njit(cache=True)
+def _polygon_near_linear(verts, cx, cy, rho0, gx, gy):
+    """G = int rho grad|r| dA and Phi_c = int rho |r| dA, r = p - c, rho = rho0 + g.p.
+
+    With rho = rho_c + g.r (rho_c = rho(c)), by the divergence theorem
+    int rho grad|r| = oint rho |r| n ds - g int |r| dA, int |r| dA = (1/3) oint |r| r.n ds
+    and int r |r| dA = (1/3) oint |r|^3 n ds; on an edge r = h n + tau t, so the boundary
+    terms are the edge moments of :func:`_edge_moments`.
+    """
+    rho_c = rho0 + gx * cx + gy * cy
+    n = verts.shape[0]
+    sx = 0.0
+    sy = 0.0
+    p1 = 0.0
+    qx = 0.0
+    qy = 0.0
+    for k in range(n):
+        ax = verts[k, 0]
+        ay = verts[k, 1]
+        j = k + 1 if k + 1 < n else 0
+        ex = verts[j, 0] - ax
+        ey = verts[j, 1] - ay
+        length = math.sqrt(ex * ex + ey * ey)
+        tx = ex / length
+        ty = ey / length
+        nx = ty
+        ny = -tx
+        dx = ax - cx
+        dy = ay - cy
+        h = dx * nx + dy * ny
+        tau0 = dx * tx + dy * ty
+        i1, ix, i3 = _edge_moments(tau0, tau0 + length, h)
+        e = (rho_c + h * (gx * nx + gy * ny)) * i1 + (gx * tx + gy * ty) * ix
+        sx += nx * e
+        sy += ny * e
+        p1 += h * i1
+        qx += nx * i3
+        qy += ny * i3
+    p1 /= 3.0
+    return sx - gx * p1, sy - gy * p1, rho_c * p1 + (gx * qx + gy * qy) / 3.0
+
+
+@njit(cache=True)
+def _points_sum(pts, loads, eps, vbx, vby, w):
+    """Soft point supports: sums over the loads of v_i / s_i, (q_i x v_i + eps^2 w) / s_i and
+    s_i, with s_i = sqrt(|v_i|^2 + eps^2 w^2) (the gradient of sum load_i s_i)."""
+    e2 = eps * eps * w * w
+    ew = eps * eps * w
+    fx = 0.0
+    fy = 0.0
+    tq = 0.0
+    ph = 0.0
+    for i in range(loads.shape[0]):
+        px = pts[i, 0]
+        py = pts[i, 1]
+        vx = vbx - w * py
+        vy = vby + w * px
+        sp = math.sqrt(vx * vx + vy * vy + e2)
+        wi = loads[i]
+        ph += wi * sp
+        if sp > 0.0:  # a point at rest: the zero subgradient
+            fx += wi * vx / sp
+            fy += wi * vy / sp
+            tq += wi * (px * vy - py * vx + ew) / sp
+    return fx, fy, tq, ph
+
+
+@njit(cache=True)
+def friction_density(kind, verts, area_pts, area_w, radius, gl_x, gl_w, dens, vbx, vby, w):
     """Body-frame friction integrals (Fx, Fy, T, Phi) for the velocity field (vbx, vby, w).
 
     Units: Fint in m^2, Tint in m^3, Phi in m^3/s for (vbx, vby) in m/s and w in rad/s.
+    ``dens`` as :class:`FrictionData`; kinds 0 and 1 ignore it.
     """
+    if kind == OBJ_POINTS:
+        return _points_sum(area_pts, area_w, dens[3], vbx, vby, w)
     speed = math.hypot(vbx, vby)
     if speed > FAR_FIELD * radius * abs(w):
         fx = 0.0
@@ -260,6 +421,8 @@ def friction_kernel(kind, verts, area_pts, area_w, radius, gl_x, gl_w, vbx, vby,
     cy = vbx / w
     if kind == OBJ_POLYGON:
         gx, gy, phc = _polygon_near(verts, cx, cy)
+    elif kind == OBJ_LINEAR:
+        gx, gy, phc = _polygon_near_linear(verts, cx, cy, dens[0], dens[1], dens[2])
     else:
         gx, gy, phc = _ellipse_near(verts[0, 0], verts[0, 1], cx, cy, gl_x, gl_w)
     sg = 1.0 if w > 0.0 else -1.0
@@ -267,9 +430,18 @@ def friction_kernel(kind, verts, area_pts, area_w, radius, gl_x, gl_w, vbx, vby,
 
 
 @njit(cache=True)
+def friction_kernel(kind, verts, area_pts, area_w, radius, gl_x, gl_w, vbx, vby, w):
+    """:func:`friction_density` of a uniform pressure (kinds 0 and 1; kind 2 as bare points).
+
+    Units: Fint in m^2, Tint in m^3, Phi in m^3/s for (vbx, vby) in m/s and w in rad/s.
+    """
+    return friction_density(kind, verts, area_pts, area_w, radius, gl_x, gl_w, _NO_DENSITY, vbx, vby, w)
+
+
+@njit(cache=True)
 def friction_eval(fr, vbx, vby, w):
-    """:func:`friction_kernel` on the packed tuple ``fr`` = :meth:`FrictionData.packed`."""
-    return friction_kernel(fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], vbx, vby, w)
+    """:func:`friction_density` on the packed tuple ``fr`` = :meth:`FrictionData.packed`."""
+    return friction_density(fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], vbx, vby, w)
 
 
 def friction_integrals(

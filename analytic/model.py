@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -21,6 +21,7 @@ from pushpose.geometry import (
     make_object,
 )
 from pushpose.motion import FingerMotion
+from pushpose.pressure import SupportPressure, scenario_pressure
 from pushpose.scenario import Scenario
 
 __all__ = ["PushModel", "build_model"]
@@ -35,6 +36,12 @@ class PushModel:
     ``arrays`` is the tuple :func:`pushpose.analytic.kernels.contact_rhs` takes;
     ``y0`` (8,) the initial state (internal units), ``mode0``/``k0`` the initial contact mode
     and edge index.
+
+    The kernels work about the centre of mass: their frame is the contract's body frame
+    (``shape``'s, area centroid at 0) shifted by ``com_offset`` (body frame, m; non-zero for
+    a linear pressure only), so the kernel state's ``(x, y)`` is the centre of mass and its
+    velocity the centre of mass's. ``y0`` is a kernel state; :meth:`to_contract` and
+    :meth:`to_kernel` convert states, :attr:`pose0` is the contract's initial pose.
     """
 
     scenario: Scenario
@@ -46,10 +53,51 @@ class PushModel:
     y0: np.ndarray
     mode0: int
     k0: int
+    pressure: SupportPressure | None = None
+    com_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
     @property
     def line_half_length(self) -> float:
         return self.finger.length / 2 if isinstance(self.finger, LineFinger) else math.inf
+
+    @property
+    def pose0(self) -> tuple[float, float, float]:
+        """The initial pose (x, y, theta) of the contract's body frame (m, m, rad)."""
+        y = self.to_contract(self.y0)
+        return float(y[0]), float(y[1]), float(y[2])
+
+    def _shift(self, Y: np.ndarray, sign: float) -> np.ndarray:
+        cx, cy = (float(v) for v in self.com_offset)
+        if cx == 0.0 and cy == 0.0:
+            return Y
+        Y = np.array(Y, dtype=float, copy=True)
+        th = Y[..., 2]
+        rcx = np.cos(th) * cx - np.sin(th) * cy  # R(theta) com_offset
+        rcy = np.sin(th) * cx + np.cos(th) * cy
+        w = Y[..., 5]
+        Y[..., 0] += sign * rcx
+        Y[..., 1] += sign * rcy
+        Y[..., 3] -= sign * w * rcy  # v_com = v_origin + w J R c
+        Y[..., 4] += sign * w * rcx
+        return Y
+
+    def to_contract(self, Y: np.ndarray) -> np.ndarray:
+        """Kernel states (..., 8) as states of the contract's body frame (pose and velocity
+        of the area centroid); the same array when ``com_offset`` is 0."""
+        return self._shift(Y, -1.0)
+
+    def to_kernel(self, Y: np.ndarray) -> np.ndarray:
+        """Contract states (..., 8) as kernel states (centre of mass); inverse of
+        :meth:`to_contract`."""
+        return self._shift(Y, 1.0)
+
+    def contract_xy(self, x: np.ndarray, y: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Kernel positions (centre of mass) at angles ``theta`` (rad) as contract positions."""
+        cx, cy = (float(v) for v in self.com_offset)
+        if cx == 0.0 and cy == 0.0:
+            return x, y
+        c, s = np.cos(theta), np.sin(theta)
+        return x - (c * cx - s * cy), y - (s * cx + c * cy)
 
 
 def finger_params(finger: Finger) -> np.ndarray:
@@ -75,11 +123,16 @@ def build_model(scenario: Scenario, *, mu: float | None = None, s0: float | None
     finger = make_finger(scenario.finger)
     shape = make_object(scenario.object, file=scenario.source)
     motion = FingerMotion.from_segments(scenario.motion)
-    fr = friction_data(shape)
+    pressure = scenario_pressure(scenario, shape)
+    # the kernels' frame has its origin at the centre of mass (shifted by a linear pressure)
+    com = np.asarray(pressure.com, dtype=float)
+    fr = friction_data(shape, pressure)
     mu_plane = scenario.plane.mu if mu is None else mu
     s_start = scenario.start.s0 if s0 is None else s0
     if isinstance(shape, PolygonShape):
-        verts = np.ascontiguousarray(shape.vertices, dtype=float)
+        verts = np.ascontiguousarray(
+            shape.vertices - com if pressure.shifted else shape.vertices, dtype=float
+        )
         S = np.ascontiguousarray(shape.S, dtype=float)
         okind = 0
     else:
@@ -93,7 +146,7 @@ def build_model(scenario: Scenario, *, mu: float | None = None, s0: float | None
         verts,
         S,
         fr.packed(),
-        float(shape.gyration_sq),
+        float(pressure.gyration_sq),
         float(mu_plane * scenario.plane.g / shape.area),
         np.ascontiguousarray(motion.breaks),
         np.ascontiguousarray(motion.acc),
@@ -105,4 +158,7 @@ def build_model(scenario: Scenario, *, mu: float | None = None, s0: float | None
     x0, y0, th0 = initial_pose(finger, shape, s_start, u0)
     s_int, mode0, k0 = object_param(shape, s_start)
     state = np.array([x0, y0, th0, 0.0, 0.0, 0.0, u0, s_int])
-    return PushModel(scenario, finger, shape, motion, fr, arrays, state, mode0, k0)
+    model = PushModel(scenario, finger, shape, motion, fr, arrays, state, mode0, k0, pressure, com)
+    if pressure.shifted:
+        object.__setattr__(model, "y0", model.to_kernel(state))
+    return model

@@ -365,7 +365,7 @@ def sense_model(
         kept.append(s0)
         if np.all(np.isfinite(resid)) and np.max(np.abs(resid)) <= tolerance:
             m = build_model(model.scenario, s0=s0)
-            x, y, th = m.y0[:3]
+            x, y, th = m.pose0
             candidates.append(
                 Candidate(
                     float(s0),

@@ -3,7 +3,10 @@
 The world is a pymunk space seen from above, gravity 0. The finger is a kinematic disc, the
 object a dynamic convex polygon (an ellipse becomes the inscribed 128-gon of
 :func:`pushpose.engines.support.engine_outline`) with the scenario's mass and the moment of
-inertia ``m * gyration_sq`` of the *true* shape. Finger-object friction is pymunk's own
+inertia ``m * gyration_sq`` of the *true* shape. A linear support pressure
+(``[plane.pressure]``, :mod:`pushpose.pressure`) is a linear density: the body's
+``center_of_gravity`` is then its centre of mass (body frame, the area centroid staying the
+body's origin and pose) and its moment the one about it. Finger-object friction is pymunk's own
 contact friction: an arbiter's friction is the product of its two shapes', so the object
 shape has friction 1 and the finger shape ``contact.mu`` (0 for the paper's frictionless
 finger); elasticity is 0 and polygons have radius 0. pymunk is imported only here.
@@ -12,7 +15,9 @@ Support (object-plane) friction
 -------------------------------
 pymunk has no uniform-pressure Coulomb friction, so the backend adds it. The weight ``m g``
 is carried by N support points ``p_i`` (body frame) with weights ``w_i``
-(:func:`pushpose.engines.support.support_points`, a midpoint rule of the footprint);
+(:func:`pushpose.engines.support.support_points`, a midpoint rule of the footprint, or
+the scenario's support points and loads, or the cells weighted by a linear density:
+:func:`pushpose.engines.support.pressure_support`);
 point i carries the Coulomb force ``mu w_i m g`` against its own sliding velocity ``v_i``.
 
 ``support = "implicit"`` (the default) solves it *implicitly* on the body velocity, in the
@@ -141,11 +146,12 @@ from pushpose.geometry import (
     make_object,
 )
 from pushpose.motion import FingerMotion
+from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
 from pushpose.simulator import Setting
 from pushpose.trajectory import Event, Trajectory
 
-from .support import engine_outline, support_points
+from .support import engine_outline, pressure_support
 
 try:
     from numba import njit
@@ -690,7 +696,11 @@ class _Run:
 
         m = float(sc.object.mass)
         self.mass = m
-        self.moment = m * self.obj.gyration_sq  # of the true shape
+        self.pressure = scenario_pressure(sc, self.obj)
+        # centre of mass (body frame) and the moment about it, of the true shape
+        self.com = np.array(self.pressure.com, dtype=float)
+        self.shifted = self.pressure.shifted
+        self.moment = m * self.pressure.gyration_sq
         self.mu = float(sc.plane.mu)
         self.g = float(sc.plane.g)
         self.margin = float(settings["contact_margin"])
@@ -706,8 +716,11 @@ class _Run:
 
         x0, y0, th0 = initial_pose(finger, self.obj, sc.start.s0, float(finger.u_internal(sc.start.u0)))
         body = pymunk.Body(m, self.moment)
-        body.position = (x0, y0)
+        if self.shifted:
+            body.center_of_gravity = (float(self.com[0]), float(self.com[1]))
+        # angle first: pymunk turns the body about its centre of gravity, keeping that fixed
         body.angle = th0
+        body.position = (x0, y0)
         outline = engine_outline(self.obj)
         poly = pymunk.Poly(body, [(float(p[0]), float(p[1])) for p in outline], radius=0.0)
         # the engine outline of an ellipse lies inside it: close the initial gap (< 2e-6 m)
@@ -730,14 +743,15 @@ class _Run:
         space.add(body, poly, fbody, circle)
         self.body, self.poly, self.fbody, self.circle = body, poly, fbody, circle
 
-        pts, wts = support_points(self.obj, int(settings["support_points"]))
+        pts, wts = pressure_support(self.obj, self.pressure, int(settings["support_points"]))
         self.n_support = len(pts)
         self.recipe = settings["support"]
         self.coupled = settings["coupling"] == "contact"
         self.friction: ImplicitSupportFriction | None = None
         if self.recipe == "implicit":
+            # the solver's points are about the centre of mass
             self.friction = ImplicitSupportFriction(
-                pts, wts, mass=m, moment=self.moment, mu=self.mu, g=self.g
+                pts - self.com if self.shifted else pts, wts, mass=m, moment=self.moment, mu=self.mu, g=self.g
             )
         elif self.mu > 0.0:
             self._add_joints(pts, wts)
@@ -758,7 +772,8 @@ class _Run:
                 joint.max_force = float(w * mg)
                 self.space.add(joint)
         else:
-            pivot = pymunk.PivotJoint(static, self.body, tuple(self.body.position), (0.0, 0.0))
+            cog = (float(self.com[0]), float(self.com[1]))
+            pivot = pymunk.PivotJoint(static, self.body, tuple(self.body.local_to_world(cog)), cog)
             pivot.max_bias = 0.0
             pivot.max_force = mg
             gear = pymunk.GearJoint(static, self.body, self.body.angle, 1.0)
@@ -793,7 +808,8 @@ class _Run:
         constraint = None
         if self.coupled and geometry is not None:
             (nx, ny), (px, py), _ = geometry
-            bx, by = body.position
+            # the contact point relative to the centre of mass (the body's own velocity point)
+            bx, by = body.local_to_world(body.center_of_gravity) if self.shifted else body.position
             rx, ry = px - bx, py - by
             a = np.array([c * nx + s * ny, -s * nx + c * ny, rx * ny - ry * nx])
             constraint = (a, nx * vfx + ny * vfy)
@@ -973,6 +989,7 @@ class _Run:
             "penetration_max_m": pen_max,
             "tracking_error_max_m": track_max,
             "support_points": self.n_support,
+            "support_pressure": self.pressure.kind,
             "dt_effective_s": dt,
             "steps": self.n_steps,
         }

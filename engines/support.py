@@ -10,6 +10,12 @@ centroid of a small cell of the footprint and carrying the cell's area as weight
 
 The points' centroid is exactly the shape's, and a friction integral over them is a
 midpoint rule of the area integral: its error falls as O(1/N) as N grows.
+
+A non-uniform support pressure (``[plane.pressure]``, :func:`pressure_support`) changes the
+weights: explicit support points carry their own loads, and a linear density 1 + g.p
+weights each cell by its load (area times the density at its centroid, exact for a linear
+density), with the points shifted by the (tiny) difference between their weighted centre
+and the exact centre of mass, so the loads stay centred on it.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ from numpy.typing import NDArray
 
 from pushpose.geometry import EllipseShape, ObjectShape, PolygonShape
 
-__all__ = ["ELLIPSE_SIDES", "engine_outline", "support_points"]
+__all__ = ["ELLIPSE_SIDES", "engine_outline", "pressure_support", "support_points"]
 
 Array = NDArray[np.float64]
 
@@ -98,3 +104,24 @@ def _ellipse_support(shape: EllipseShape, n: int) -> tuple[Array, Array]:
     weights = np.concatenate(wts)
     weights = weights / weights.sum()
     return points - weights @ points, weights
+
+
+def pressure_support(shape: ObjectShape, pressure, n: int) -> tuple[Array, Array]:
+    """Support points (N, 2) in the body frame (m) and weights (N,) summing to 1 under the
+    resolved ``pressure`` (a :class:`pushpose.pressure.SupportPressure`; None: uniform).
+
+    Uniform: :func:`support_points`. ``points``: the scenario's own points and loads (N is
+    theirs, ``n`` is ignored). ``linear``: the uniform cells weighted by their loads; the
+    weighted centre is the centre of mass ``pressure.com``.
+    """
+    kind = "uniform" if pressure is None else pressure.kind
+    if kind == "uniform":
+        return support_points(shape, n)
+    if kind == "points":
+        return np.array(pressure.points, dtype=float), np.array(pressure.weights, dtype=float)
+    if kind == "linear":
+        points, weights = support_points(shape, n)
+        weights = weights * pressure.density(points)
+        weights = weights / weights.sum()
+        return points + (np.asarray(pressure.com, dtype=float) - weights @ points), weights
+    raise ValueError(f"unknown pressure kind {kind!r}")

@@ -123,7 +123,7 @@ def run_assumption_costs(
             if len(sol.t) < 3 or np.any(sol.modes == 3):
                 bar.update(len(models) * len(sigmas_deg))
                 continue  # the push lost contact: nothing to sense
-            x, y, th = tm.y0[:3]
+            x, y, th = tm.pose0
             truth = Candidate(float(s0), float(x), float(y), math.degrees(th), (0.0,))
             clean = np.degrees(sol.Y[1:, 6])
             for sigma in sigmas_deg:

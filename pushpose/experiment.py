@@ -380,7 +380,7 @@ def _truth(sample: Scenario):
     from pushpose.analytic.sensing import Candidate
 
     model = build_model(sample)
-    x, y, th = model.y0[:3]
+    x, y, th = model.pose0
     return model, Candidate(sample.start.s0, float(x), float(y), math.degrees(th), ())
 
 

@@ -29,6 +29,7 @@ __all__ = [
     "MotionSegment",
     "ObjectSpec",
     "PlaneSpec",
+    "PressureSpec",
     "Scenario",
     "StartSpec",
     "Sweep",
@@ -62,11 +63,28 @@ class FingerSpec:
 
 
 @dataclass(frozen=True)
+class PressureSpec:
+    """Support pressure ``[plane.pressure]`` as written (checked on the shape by
+    :func:`pushpose.pressure.resolve_pressure`): ``kind`` ``"uniform"``, ``"linear"``
+    (density and pressure proportional to 1 + gradient.p, body frame, 1/m) or ``"points"``
+    (support ``points`` (k, 2) m, body frame, optional ``weights`` (k,) > 0 and the points'
+    ``torsion_radius``, m, default 1e-3 of the object's radius)."""
+
+    kind: str = "uniform"
+    gradient: tuple[float, float] | None = None
+    points: tuple[tuple[float, float], ...] | None = None
+    weights: tuple[float, ...] | None = None
+    torsion_radius: float | None = None
+
+
+@dataclass(frozen=True)
 class PlaneSpec:
-    """Support plane: Coulomb coefficient ``mu`` and gravity ``g`` (m/s^2)."""
+    """Support plane: Coulomb coefficient ``mu``, gravity ``g`` (m/s^2) and the support
+    ``pressure`` distribution (uniform by default)."""
 
     mu: float
     g: float = 9.81
+    pressure: PressureSpec = PressureSpec()
 
 
 @dataclass(frozen=True)
@@ -272,6 +290,45 @@ def _parse_finger(r: _Reader, data: dict[str, Any]) -> FingerSpec:
     return FingerSpec(shape=shape, length=length, angle=angle)
 
 
+def _parse_pressure(r: _Reader, data: dict[str, Any]) -> PressureSpec:
+    where = "plane.pressure"
+    if "kind" not in data:
+        if data:
+            raise r.fail(f"{where}.kind", "missing required value ('uniform', 'linear' or 'points')")
+        return PressureSpec()
+    kind = r.string(data, where, "kind", ("uniform", "linear", "points"))
+    if kind == "uniform":
+        r.check_keys(data, where, {"kind"})
+        return PressureSpec()
+    if kind == "linear":
+        r.check_keys(data, where, {"kind", "gradient"})
+        if "gradient" not in data:
+            raise r.fail(f"{where}.gradient", "missing required value [gx, gy] (1/m) for a linear pressure")
+        return PressureSpec(kind=kind, gradient=r.pair(data["gradient"], f"{where}.gradient"))
+    r.check_keys(data, where, {"kind", "points", "weights", "torsion_radius"})
+    if "points" not in data:
+        raise r.fail(f"{where}.points", "missing required value [[x, y], ...] (m, body frame)")
+    raw = data["points"]
+    if not isinstance(raw, list):
+        raise r.fail(f"{where}.points", "must be a list of [x, y] pairs")
+    pts = tuple(r.pair(v, f"{where}.points[{i}]") for i, v in enumerate(raw))
+    if len(pts) < 3:
+        raise r.fail(f"{where}.points", f"needs at least 3 support points, got {len(pts)}")
+    weights = None
+    if "weights" in data:
+        raw_w = data["weights"]
+        if not isinstance(raw_w, list):
+            raise r.fail(f"{where}.weights", "must be a list of numbers")
+        weights = tuple(r.as_number(v, f"{where}.weights[{i}]", positive=True) for i, v in enumerate(raw_w))
+        if len(weights) != len(pts):
+            raise r.fail(
+                f"{where}.weights",
+                f"needs one weight per support point: {len(weights)} weights for {len(pts)} points",
+            )
+    torsion = r.number(data, where, "torsion_radius", nonnegative=True)
+    return PressureSpec(kind=kind, points=pts, weights=weights, torsion_radius=torsion)
+
+
 def _parse_motion(r: _Reader, data: dict[str, Any]) -> tuple[MotionSegment, ...]:
     r.check_keys(data, "motion", {"acceleration", "duration", "segments"})
     if "segments" in data:
@@ -357,6 +414,7 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
     Raises :class:`ScenarioError` naming ``source`` and the offending dotted key.
     """
     from pushpose.geometry import validate_geometry
+    from pushpose.pressure import validate_pressure
 
     r = _Reader(source)
     top = {
@@ -385,10 +443,11 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
     finger = _parse_finger(r, r.table(data, "finger"))
 
     plane_t = r.table(data, "plane")
-    r.check_keys(plane_t, "plane", {"mu", "g"})
+    r.check_keys(plane_t, "plane", {"mu", "g", "pressure"})
     plane = PlaneSpec(
         mu=float(r.number(plane_t, "plane", "mu", required=True, nonnegative=True)),
         g=float(r.number(plane_t, "plane", "g", default=9.81, positive=True)),
+        pressure=_parse_pressure(r, r.table(plane_t, "plane.pressure", required=False)),
     )
     contact_t = r.table(data, "contact", required=False)
     r.check_keys(contact_t, "contact", {"mu"})
@@ -435,8 +494,10 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
     if sweep is not None:
         for i, (_, sample) in enumerate(scenario.samples()):
             validate_geometry(sample, key_hint=f"sweep.values[{i}]")
+            validate_pressure(sample)
     else:
         validate_geometry(scenario)
+        validate_pressure(scenario)
     return scenario
 
 

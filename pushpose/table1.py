@@ -77,7 +77,7 @@ def run_tests(row: str, seed: int, indices: Sequence[int]) -> list[dict[str, Any
             tol = TOLERANCE_LINE_M if model.finger.kind == "line" else math.radians(TOLERANCE_DEG)
             res = sense_model(model, contacts, tolerance=tol)
             rec["sense_time_s"] = time.perf_counter() - t_sense
-            x, y, th = model.y0[:3]
+            x, y, th = model.pose0
             truth = Candidate(sc.start.s0, float(x), float(y), math.degrees(th), (0.0,))
             found = any(same_pose(c, truth, model) for c in res.candidates)
             if res.status == "unique" and found:
