@@ -158,6 +158,8 @@ def run_assumption_costs(
         .agg(
             samples=("outcome", "size"),
             success_ratio=("outcome", lambda o: float((o == "success").mean())),
+            ambiguous_ratio=("outcome", lambda o: float((o == "ambiguous").mean())),
+            none_ratio=("outcome", lambda o: float((o == "none").mean())),
             mean_pose_error_mm=("pose_error_mm", "mean"),
             mean_theta_error_deg=("theta_error_deg", "mean"),
         )
@@ -177,13 +179,15 @@ def _markdown(summary: pd.DataFrame, scenario) -> str:
         f"Scenario `{scenario}`; contacts felt at T/2 and T with Gaussian noise sigma, sensed with "
         "tolerance max(0.05 deg, 3 sigma). Success: unique and the true pose (0.5 mm, 0.5 deg).",
         "",
-        "| case | model | sigma (deg) | samples | success | mean pose error (mm) | mean theta error (deg) |",
-        "|---|---|---|---|---|---|---|",
+        "| case | model | sigma (deg) | samples | success | ambiguous | no pose | mean pose error (mm) "
+        "| mean theta error (deg) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for _, r in summary.iterrows():
         lines.append(
             f"| {r['case']} | {r['model']} | {r['sigma_deg']:g} | {r['samples']} | "
-            f"{100 * r['success_ratio']:.1f} % | {r['mean_pose_error_mm']:.2f} | "
+            f"{100 * r['success_ratio']:.1f} % | {100 * r['ambiguous_ratio']:.1f} % | "
+            f"{100 * r['none_ratio']:.1f} % | {r['mean_pose_error_mm']:.2f} | "
             f"{r['mean_theta_error_deg']:.2f} |"
         )
     return "\n".join(lines) + "\n"
