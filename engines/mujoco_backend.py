@@ -17,6 +17,14 @@ The model is built in code with :class:`mujoco.MjSpec` (:func:`build_spec`, :fun
   its own weight whatever the object does, so the pressure stays uniform; the object body
   keeps the rest of the inertia, so the total inertia about the centroid is ``m eta^2`` and
   the total mass ``m`` (plus the 1e-6 m MuJoCo needs on a moving body).
+  A non-uniform support pressure (``[plane.pressure]``) only changes the points and weights
+  (:func:`pushpose.engines.support.pressure_support`); a linear density also moves the
+  object body's ``ipos`` to the centre of mass, with the inertia about it. When the feet's
+  own inertia about the centre of mass would exceed the object's (a tripod with legs near
+  the rim), the feet get the masses ``kappa m w_i`` (kappa < 1, the object body the rest)
+  and each a constant downward force ``(1 - kappa) m w_i g`` on its slide (an actuator with
+  a constant bias; MuJoCo ignores a negative ``gravcomp``), so each foot still presses with
+  ``m w_i g``.
   ``support = "spheres"`` is the naive recipe, kept to show why: the same spheres rigid on
   the object body (which then gets a vertical slide). Rigidly connected soft contacts share
   normal force as the solver likes, and it loads the fastest-sliding spheres: a spinning
@@ -40,9 +48,59 @@ The model is built in code with :class:`mujoco.MjSpec` (:func:`build_spec`, :fun
   points, averaged); an ellipse finger is an ellipsoid with its semi-axes, turned by the
   finger angle and touching at its equator (against the analytic backend on
   ``ellipse-ellipse``: u within 0.08 deg). Line fingers are not modelled. Finger and walls
-  both have condim 1 and friction 0 when ``contact.mu == 0`` (a contact takes the larger
-  condim and friction of its two geoms), else condim 3 with friction ``contact.mu``.
-  Margins are 0.
+  both have condim 1 and friction 0 when ``contact.mu == 0``, else condim 3 with friction
+  ``contact.mu``; the contact itself is the explicit pair ``finger_walls`` with the same
+  condim and friction (MuJoCo then skips the dynamic one), because only a pair takes a
+  friction time constant. Margins are 0. A frictionless push is bit-for-bit what it was
+  before the pair.
+* **Finger friction** (``contact.mu > 0``; elliptic cone, condim 3, no torsion). MuJoCo's
+  friction rows are a velocity servo ``a_t = -b v_t`` (``b = 2 / tau``, no position term)
+  clipped by the soft cone, and the two ways this goes wrong pull ``tau`` apart:
+
+  - *Sliding contacts are pushed apart.* On the cone the convex soft-contact solution
+    leaves a separating normal residual of about ``mu_c |b v_slip|`` (the Anitescu-type
+    relaxation of complementarity). With the normal rows' 5 ms for the friction rows too,
+    that was the failure on the mu_c = 0.213 Figure 5 sweep: where the disc slid fast
+    (slip 30-130 mm/s late in the push) it was kicked off and caught again every 5-8
+    steps, gaps up to 21-59 um, whole output rows without contact; 36 of 61 samples lost
+    the object (t = 0.8-1 s). It is not the vertical friction direction (the walls have no
+    vertical dof: that Jacobian row is zero) nor the two-point line contact; ``impratio``
+    1 shrank the gaps but the contact still chattered (in contact on 20-40 % of the late
+    steps), 100 and 300 were no better than 30, ``solimp`` (0.5-0.99) and 10 noslip
+    iterations cut the lost rows by at most 40 %, a stiffer normal (2 ms) made it worse,
+    a softer one still lost rows at 20 ms (penetrating 0.1 mm) and penetrated 0.5 mm at 50.
+  - *Sticking contacts creep.* The servo has no ``J' v`` term, so a contact rolling with
+    the object (the contact point moves over both surfaces) drifts at about
+    ``(J' v)_t / b`` whatever ``impratio`` (30-300 gave the same), on s0 = 8 cm
+    0.2 mm/s with 5 ms, 1 mm/s with 20 ms, 3.7 mm/s with 100 ms, and the
+    error in u grows over a long stick phase (``hexagon`` with mu_c = 0.213, 0.57 s of
+    stick: u_max 0.03 / 0.30 deg with 5 / 20 ms).
+
+  One constant tau trades the two: 10 ms still lost 5 non-sensitive samples, 20 ms kept
+  them all (u_max 0.17 deg, median 0.085; gaps up to 7 um; the hexagon 0.30), 30 ms and
+  more let the creep dominate (0.27 deg; 100 ms: 0.51 on s0 = 8 cm). So the pair's
+  friction time constant follows the contact's zone: ``contact_friction_solref`` (5 ms)
+  while its force in the step just taken was inside the cone (sticking),
+  ``contact_slide_friction_solref`` (30 ms) while on it (sliding; the force there is
+  ``mu_c N`` whatever tau, which only sets the spurious separation). Measured on the
+  sweep's 45 non-sensitive samples: u_max 0.134 deg at worst, median 0.067 (theta_end
+  within 0.13 deg, end position 0.19 mm); no output row without contact, gaps up to 6 um
+  (``contact_gap`` is 10), the contact parted on 8-10 % of the steps; ``hexagon``
+  0.08, ``ellipse-ellipse`` 0.06, ``disc-ellipse`` 0.09 deg (each with mu_c = 0.213),
+  the triangle with mu_c = 0.5 within 0.08. Stick and slide: the engine's per-row mode
+  (below) matches the analytic model's on 98 % of the rows more than 20 ms from its
+  transitions and sticks on 96 % of its sticking rows; it switches within 7 ms (median;
+  27 ms at most) of each analytic transition, but may flicker for a few rows before it
+  (the first switch a median 23-38 ms early; with a small sliding b a slow slip is caught
+  sooner). A 50 ms sliding tau closes the gaps further (2.8 um) but catches up to 0.12 s
+  early.
+  The trajectory then carries the analytic model's two columns: ``tangential_force`` (N,
+  on the object along the finger tangent z x n) and ``finger_contact``, ``"slide"`` when
+  the row's force is on the cone (MuJoCo puts it there to 1e-4), ``"stick"`` inside it,
+  ``""`` without contact or before the first step; a row whose contact parted for the step
+  keeps the previous mode. Both are one step's force, so they chatter with the contact:
+  the normal force of a row is 0 on up to 8 % of the rows, else 0.85-1.7 times the
+  analytic one (5-95 %; 2.7 at most), its mean over the push within 3 %.
 * **Collision tolerance** ``ccd_tolerance`` is tightened from MuJoCo's 1e-6: with it the
   mesh-cylinder contact at near-zero depth now and then came back with a normal turned by
   about 120 deg, a push in a wrong direction, which cost 3.2 deg of u on the triangle
@@ -84,7 +142,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
-from pushpose.engines.support import engine_outline, support_points
+from pushpose.engines.support import engine_outline, pressure_support
 from pushpose.errors import BackendError
 from pushpose.geometry import (
     DiscFinger,
@@ -98,6 +156,7 @@ from pushpose.geometry import (
     make_object,
 )
 from pushpose.motion import FingerMotion
+from pushpose.pressure import SupportPressure, scenario_pressure
 from pushpose.scenario import Scenario
 from pushpose.simulator import Setting
 from pushpose.trajectory import Event, Trajectory, output_grid
@@ -120,6 +179,8 @@ Array = NDArray[np.float64]
 BODY_Z = 0.02
 WALL_HALF = 0.005
 FINGER_HALF = 0.01
+#: A finger contact whose tangential force reaches this fraction of mu_c N is sliding.
+SLIDE_RATIO = 0.999
 #: Radius of a support sphere, m (it only sets where the floor contact is).
 SUPPORT_RADIUS = 1e-3
 #: The object body's own mass with "feet", relative to m: the feet carry all of the
@@ -186,6 +247,22 @@ SETTINGS: tuple[Setting, ...] = (
         "s",
         "time constant of the finger-object contact (critically damped)",
         minimum=1e-6,
+    ),
+    Setting(
+        "contact_friction_solref",
+        0.005,
+        "s",
+        "time constant of the finger contact's friction rows while it sticks (contact.mu > 0); "
+        "larger: a sticking contact creeps",
+        minimum=1e-6,
+    ),
+    Setting(
+        "contact_slide_friction_solref",
+        0.03,
+        "s",
+        "the same while it slides (its force on the friction cone in the step before); "
+        "smaller: a sliding contact chatters apart; 0 means contact_friction_solref throughout",
+        minimum=0.0,
     ),
     Setting("iterations", 100, "", "constraint solver (Newton) iterations", minimum=1),
     Setting("tolerance", 1e-10, "", "constraint solver tolerance", minimum=0.0),
@@ -265,7 +342,8 @@ class MujocoModel:
     ``z_qpos``: its vertical slide (``"spheres"`` only, else -1); ``finger_qpos``/
     ``finger_dof``: the finger's x, y (-1 without a finger); ``foot_geoms`` (N,) the support
     sphere geom ids and ``foot_qpos`` (N,) the feet's vertical slides (empty for
-    ``"spheres"``); ``points`` (N, 2) body frame, m, and ``weights`` (N,) the support points.
+    ``"spheres"``); ``points`` (N, 2) body frame, m, and ``weights`` (N,) the support points;
+    ``finger_pair`` the finger-wall contact pair (-1 without a finger).
     """
 
     model: mujoco.MjModel
@@ -285,6 +363,7 @@ class MujocoModel:
     finger_geom: int
     foot_geoms: NDArray[np.int_]
     foot_qpos: NDArray[np.int_]
+    finger_pair: int = -1
 
     @property
     def n_support(self) -> int:
@@ -297,12 +376,12 @@ def _prism_vertices(outline: Array) -> Array:
     return np.vstack([lo, hi])
 
 
-def _set_inertial(body: Any, mass: float, inertia: list[float]) -> None:
+def _set_inertial(body: Any, mass: float, inertia: list[float], ipos: Array | None = None) -> None:
     body.explicitinertial = True
     body.mass = mass
     body.inertia = inertia
     # an unset (NaN) ipos compiles to the body's own pos in MuJoCo 4.0: set it explicitly
-    body.ipos = [0.0, 0.0, 0.0]
+    body.ipos = [0.0, 0.0, 0.0] if ipos is None else [float(ipos[0]), float(ipos[1]), 0.0]
     body.iquat = [1.0, 0.0, 0.0, 0.0]
 
 
@@ -315,12 +394,14 @@ def build_spec(
     g: float = 9.81,
     finger: Finger | float | None = None,
     contact_mu: float = 0.0,
+    pressure: SupportPressure | None = None,
 ) -> tuple[mujoco.MjSpec, dict[str, Any]]:
     """The :class:`mujoco.MjSpec` of one push, and the support points and names in it.
 
     ``settings`` may be partial (missing ones take their defaults). ``finger`` is a
     :class:`~pushpose.geometry.DiscFinger` or :class:`~pushpose.geometry.EllipseFinger`
     (a number is a disc radius); without it no finger is built (to test the support alone).
+    ``pressure`` is the resolved support pressure (default uniform).
     """
     settings = settings or {}
     dt = float(_setting(settings, "dt"))
@@ -328,6 +409,7 @@ def build_spec(
     sup_tc = float(_setting(settings, "support_solref"))
     sup_tcf = float(_setting(settings, "support_friction_solref")) or 2.0 * dt
     con_tc = float(_setting(settings, "contact_solref"))
+    con_tcf = float(_setting(settings, "contact_friction_solref"))
 
     spec = mujoco.MjSpec()
     spec.modelname = "pushpose"
@@ -360,8 +442,10 @@ def build_spec(
     )
     floor.contype, floor.conaffinity = 0, 0
 
-    points, weights = support_points(shape, int(_setting(settings, "support_points")))
-    i_total = mass * shape.gyration_sq
+    points, weights = pressure_support(shape, pressure, int(_setting(settings, "support_points")))
+    # centre of mass (body frame) and the inertia about it
+    com = np.zeros(2) if pressure is None else np.asarray(pressure.com, dtype=float)
+    i_total = mass * (shape.gyration_sq if pressure is None else pressure.gyration_sq)
 
     body = spec.worldbody.add_body(name="object", pos=[0.0, 0.0, BODY_Z])
     body.add_joint(name="obj_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
@@ -394,14 +478,28 @@ def build_spec(
     foot_geoms: list[str] = []
     z_rel = -BODY_Z + SUPPORT_RADIUS  # sphere centres one radius above the floor
     if support == "feet":
+        # a foot presses with its own weight; if the feet's inertia about the centre of mass
+        # would exceed the object's, they get kappa of their mass and gravcomp 1 - 1/kappa
+        d = points - com
+        i_full = float(mass * (weights * ((d * d).sum(1) + 0.4 * SUPPORT_RADIUS**2)).sum())
+        kappa = 1.0 if i_full < i_total else 0.5 * i_total / i_full
         i_feet = 0.0
         for i, (p, w) in enumerate(zip(points, weights, strict=True)):
-            mi = mass * w
+            mi = mass * w * kappa if kappa < 1.0 else mass * w
             ii = 0.4 * mi * SUPPORT_RADIUS**2
-            i_feet += mi * float(p @ p) + ii
+            dp = p - com
+            i_feet += mi * float(dp @ dp) + ii
             fb = body.add_body(name=f"foot{i}", pos=[p[0], p[1], z_rel])
             _set_inertial(fb, mi, [ii, ii, ii])
             fb.add_joint(name=f"foot{i}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+            if kappa < 1.0:  # the rest of the foot's load: a constant force down its slide
+                act = spec.add_actuator(
+                    name=f"foot{i}_load", target=f"foot{i}_z", trntype=mujoco.mjtTrn.mjTRN_JOINT
+                )
+                act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+                act.gainprm[0] = 0.0
+                act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+                act.biasprm[0] = -(1.0 - kappa) * mass * w * g
             geom = fb.add_geom(
                 name=f"foot{i}",
                 type=mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -412,7 +510,7 @@ def build_spec(
             geom.contype, geom.conaffinity = 0, 0
             foot_bodies.append(fb.name)
             foot_geoms.append(geom.name)
-        body_mass = BODY_MASS_FRACTION * mass
+        body_mass = BODY_MASS_FRACTION * mass + (1.0 - kappa) * mass
         izz = i_total - i_feet
         if izz <= 0:  # a midpoint rule always leaves some: never compile a wrong model
             raise BackendError("support points carry more inertia than the object", kind="numerical")
@@ -430,7 +528,7 @@ def build_spec(
             )
             geom.contype, geom.conaffinity = 0, 0
             foot_geoms.append(geom.name)
-    _set_inertial(body, body_mass, [0.5 * izz, 0.5 * izz, izz])
+    _set_inertial(body, body_mass, [0.5 * izz, 0.5 * izz, izz], com if np.any(com != 0.0) else None)
 
     for gname in foot_geoms:
         spec.add_pair(
@@ -477,6 +575,19 @@ def build_spec(
         else:
             raise BackendError(f"the mujoco backend has no {finger.kind} finger", kind="numerical")
         fg.contype, fg.conaffinity = _FINGER_BITS
+        # the finger contact as an explicit pair (MuJoCo then skips the filter's dynamic
+        # one), for its friction time constant: geoms have no solreffriction
+        spec.add_pair(
+            name="finger_walls",
+            geomname1="finger",
+            geomname2="walls",
+            condim=finger_condim,
+            friction=[contact_mu, contact_mu, 0.0, 0.0, 0.0],
+            solref=[con_tc, 1.0],
+            solreffriction=[con_tcf, 1.0],
+            margin=0.0,
+            gap=0.0,
+        )
 
     info = {
         "points": points,
@@ -497,10 +608,18 @@ def build_model(
     g: float = 9.81,
     finger: Finger | float | None = None,
     contact_mu: float = 0.0,
+    pressure: SupportPressure | None = None,
 ) -> MujocoModel:
     """Build and compile the push model; the arguments are those of :func:`build_spec`."""
     spec, info = build_spec(
-        shape, settings, mass=mass, plane_mu=plane_mu, g=g, finger=finger, contact_mu=contact_mu
+        shape,
+        settings,
+        mass=mass,
+        plane_mu=plane_mu,
+        g=g,
+        finger=finger,
+        contact_mu=contact_mu,
+        pressure=pressure,
     )
     try:
         model = spec.compile()
@@ -535,6 +654,7 @@ def build_model(
         finger_geom=gid("finger") if has_finger else -1,
         foot_geoms=np.array([gid(n) for n in info["foot_geoms"]], dtype=int),
         foot_qpos=np.array([int(model.jnt_qposadr[jid(f"{b}_z")]) for b in info["foot_bodies"]], dtype=int),
+        finger_pair=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, "finger_walls") if has_finger else -1,
     )
 
 
@@ -673,6 +793,7 @@ class MujocoSimulator(EngineSimulator):
             g=scenario.plane.g,
             finger=finger,
             contact_mu=scenario.contact.mu,
+            pressure=scenario_pressure(scenario, obj),
         )
         return _PushRun(pm, scenario, obj, finger, settings).run()
 
@@ -697,30 +818,43 @@ class _PushRun:
         self.fromto = np.zeros(6)
         self.gap_max = float(settings["contact_gap"])
         self.vtol = float(settings["vertex_tolerance"])
+        self.mu_c = float(scenario.contact.mu)
+        self.tcf_stick = float(settings["contact_friction_solref"])
+        self.tcf_slide = float(settings["contact_slide_friction_solref"]) or self.tcf_stick
+        self.switch_friction = self.mu_c > 0 and pm.finger_pair >= 0 and self.tcf_slide != self.tcf_stick
 
     # -- contacts ------------------------------------------------------------------------
 
-    def finger_contacts(self, forces: bool = True) -> tuple[int, Array, float, float]:
-        """Finger-wall contacts in ``data``: (count, mean point (3,), normal force N, min dist).
+    def finger_contacts(self, forces: bool = True) -> tuple[int, Array, float, float, float]:
+        """Finger-wall contacts in ``data``: (count, mean point (3,), normal force N,
+        tangential force N, min dist).
 
-        The force is summed over the contact's points (0 unless ``forces``).
+        The forces are those on the object summed over the contact's points (0 unless
+        ``forces``): normal along the finger's outward normal n, tangential along z x n
+        (the analytic model's finger tangent, so the sign conventions agree).
         """
         d = self.d
         ncon = d.ncon
         if ncon == 0:
-            return 0, np.zeros(3), 0.0, 0.0
+            return 0, np.zeros(3), 0.0, 0.0, 0.0
         geoms = d.contact.geom[:ncon]
         wall, fing = self.pm.wall_geom, self.pm.finger_geom
         sel = np.flatnonzero(
             ((geoms[:, 0] == wall) & (geoms[:, 1] == fing)) | ((geoms[:, 0] == fing) & (geoms[:, 1] == wall))
         )
         if len(sel) == 0:
-            return 0, np.zeros(3), 0.0, 0.0
-        force = 0.0
+            return 0, np.zeros(3), 0.0, 0.0, 0.0
+        normal = tangential = 0.0
         for k in sel if forces else ():
             mujoco.mj_contactForce(self.m, d, int(k), self.f6)
-            force += self.f6[0]
-        return len(sel), d.contact.pos[sel].mean(axis=0), force, float(d.contact.dist[sel].min())
+            frame = d.contact.frame[k].reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
+            # the force in the frame acts on geom2; n points from the finger to the walls
+            sign = 1.0 if int(geoms[k, 1]) == wall else -1.0
+            f_wall = sign * (frame.T @ self.f6[:3])
+            n = sign * frame[0]
+            normal += float(f_wall @ n)
+            tangential += float(f_wall[1] * n[0] - f_wall[0] * n[1])  # f . (z x n)
+        return len(sel), d.contact.pos[sel].mean(axis=0), normal, tangential, float(d.contact.dist[sel].min())
 
     def feature(self, s: float, p_body: Array) -> tuple[str, str]:
         """Contact mode at boundary point ``p_body`` (parameter ``s``) and a label for events.
@@ -745,6 +879,8 @@ class _PushRun:
         u0 = float(self.finger.u_internal(sc.start.u0))
         d.qpos[oq : oq + 3] = initial_pose(self.finger, self.obj, sc.start.s0, u0)
         d.qpos[fq : fq + 2] = 0.0
+        if self.switch_friction:  # a push starts in the sticking zone's time constant
+            m.pair_solreffriction[pm.finger_pair, 0] = self.tcf_stick
         settle(pm, d, float(st["settle_time"]))
 
         t_out = output_grid(sc.duration, sc.output_dt)
@@ -757,6 +893,10 @@ class _PushRun:
             "contact": np.empty(n_out, dtype=object),
             "normal_force": np.zeros(n_out),
         }
+        if self.mu_c > 0:
+            self.rows["tangential_force"] = np.zeros(n_out)
+            self.rows["finger_contact"] = np.full(n_out, "", dtype=object)
+        self.friction_prev = ""
         self.events: list[Event] = []
         self.u_prev = u0
         self.mode_prev = self.label_prev = "start"
@@ -793,7 +933,11 @@ class _PushRun:
                 mujoco.mj_step(m, d)
                 steps += 1
                 # the contacts in data now describe the start of this step (time ts[k])
-                cnt, _pos, _force, dmin = self.finger_contacts(forces=False)
+                cnt, _pos, f_n, f_t, dmin = self.finger_contacts(forces=self.switch_friction)
+                if self.switch_friction and f_n > 0.0:  # the friction time constant for the
+                    # next step by this one's zone: on the cone sliding, inside it sticking
+                    sliding = abs(f_t) >= SLIDE_RATIO * self.mu_c * f_n
+                    m.pair_solreffriction[pm.finger_pair, 0] = self.tcf_slide if sliding else self.tcf_stick
                 if cnt:
                     pen = -dmin
                     if pen > pen_max:
@@ -825,6 +969,7 @@ class _PushRun:
             backend="mujoco",
             scenario=sc.name,
             events=tuple(self.events),
+            extra={k: r[k] for k in ("tangential_force", "finger_contact") if k in r},
             meta={
                 "engine": "mujoco",
                 "engine_version": str(mujoco.__version__),
@@ -832,6 +977,7 @@ class _PushRun:
                 "tracking_error_max_m": float(track_max),
                 "support_points": int(pm.n_support),
                 "support": pm.support,
+                "support_pressure": scenario_pressure(sc, self.obj).kind,
                 "steps": int(steps),
                 "dt_min_s": float(h_min),
             },
@@ -850,14 +996,16 @@ class _PushRun:
         x, y, th = (float(v) for v in d.qpos[oq : oq + 3])
         r["finger"][i] = fpos
         r["pose"][i] = (x, y, math.degrees(th))
-        cnt, pos, force, _ = self.finger_contacts()
+        cnt, pos, force, tangential, _ = self.finger_contacts()
         if cnt == 0:
             gap = mujoco.mj_geomDistance(
                 m, d, pm.finger_geom, pm.wall_geom, 2 * self.gap_max + 1e-9, self.fromto
             )
             if gap <= self.gap_max:
-                cnt, pos, force = 1, 0.5 * (self.fromto[:3] + self.fromto[3:]), 0.0
+                cnt, pos, force, tangential = 1, 0.5 * (self.fromto[:3] + self.fromto[3:]), 0.0, 0.0
         r["normal_force"][i] = force if cnt else 0.0
+        if self.mu_c > 0:
+            self.record_friction(i, cnt, force, tangential)
         if i == 0:  # the initial state, as the scenario defines it
             s0 = sc.start.s0
             r["u"][i], r["s"][i] = sc.start.u0, s0
@@ -886,3 +1034,23 @@ class _PushRun:
         elif self.mode_prev != mode:
             self.events.append(Event(t, f"{self.mode_prev}_to_{mode}", f"{self.label_prev} -> {label}"))
         self.mode_prev, self.label_prev = mode, label
+
+    def record_friction(self, i: int, cnt: int, normal: float, tangential: float) -> None:
+        """The finger-contact friction columns of row ``i`` (``contact.mu > 0`` only).
+
+        ``tangential_force`` (N, on the object along the finger tangent z x n, as the
+        analytic model's) and ``finger_contact``: ``"slide"`` when the force is on the
+        friction cone (MuJoCo's sliding zone puts it there to 1e-4), ``"stick"`` inside it,
+        ``""`` without contact. A row whose contact has parted for the step (a gap within
+        ``contact_gap``, no force) keeps the previous row's mode.
+        """
+        r = self.rows
+        r["tangential_force"][i] = tangential if cnt else 0.0
+        if not cnt:
+            mode = ""
+        elif normal > 0.0:
+            mode = "slide" if abs(tangential) >= SLIDE_RATIO * self.mu_c * normal else "stick"
+        else:
+            mode = self.friction_prev
+        r["finger_contact"][i] = mode
+        self.friction_prev = mode

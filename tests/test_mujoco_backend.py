@@ -468,8 +468,16 @@ def test_finger_contact_condim_and_friction(contact_mu, condim):
         assert m.geom_condim[g] == condim
         assert m.geom_friction[g][0] == contact_mu
         assert m.geom_margin[g] == 0.0
-    assert m.npair == pm.n_support  # support contacts: explicit floor-sphere pairs only
-    assert np.all(m.pair_dim == 3) and np.allclose(m.pair_friction[:, 0], 0.3)
+    # support contacts: explicit floor-sphere pairs; the finger contact: one more pair
+    assert m.npair == pm.n_support + 1 and pm.finger_pair == pm.n_support
+    sup = slice(0, pm.n_support)
+    assert np.all(m.pair_dim[sup] == 3) and np.allclose(m.pair_friction[sup, 0], 0.3)
+    k = pm.finger_pair
+    assert {int(m.pair_geom1[k]), int(m.pair_geom2[k])} == {pm.wall_geom, pm.finger_geom}
+    assert m.pair_dim[k] == condim and m.pair_margin[k] == 0.0
+    assert np.allclose(m.pair_friction[k], [contact_mu, contact_mu, 0.0, 0.0, 0.0])
+    assert np.allclose(m.pair_solref[k], [0.005, 1.0])
+    assert np.allclose(m.pair_solreffriction[k], [0.005, 1.0])  # the sticking zone's
 
 
 def test_frictionless_plane_gives_frictionless_support_pairs():
@@ -501,6 +509,65 @@ def test_only_floor_spheres_and_finger_walls_touch():
         if (bits[i][0] & bits[j][1]) or (bits[j][0] & bits[i][1])
     }
     assert filtered == {tuple(sorted((pm.wall_geom, pm.finger_geom)))}
+
+
+# ---------------------------------------------------------------------------------------
+# Friction at the finger contact (contact.mu > 0)
+# ---------------------------------------------------------------------------------------
+
+FINGER_FRICTION = ROOT / "scenarios" / "figure5-triangle-finger-friction.toml"
+
+
+def finger_friction(s0: float) -> pushpose.Scenario:
+    return pushpose.load_scenario(FINGER_FRICTION).replace_value("start.s0", s0)
+
+
+@pytest.mark.parametrize("s0", [0.08, 0.2])
+def test_finger_friction_push_agrees_with_the_analytic_model(s0):
+    """mu_c = 0.213 on the Figure 5 triangle (s0 not sensitive): contact kept on every row
+    the analytic model has it, u within the issue's 0.5 deg, stick and slide where it has
+    them, the tangential force along the same finger tangent."""
+    sc = finger_friction(s0)
+    ref = pushpose.simulate(sc, "analytic")
+    tr = mb.MujocoSimulator().run(sc)  # the reference contact check is on: no lost object
+    assert np.all(tr.contact[ref.contact != "none"] != "none")
+    assert np.all(tr.contact != "none")  # the analytic model keeps contact throughout
+    du = np.abs(tr.u - ref.u)
+    assert du.max() <= 0.5 and du.max() < 0.25  # measured 0.10 (s0 = 0.08) and 0.14 (0.2)
+    assert abs(tr.pose[-1, 2] - ref.pose[-1, 2]) <= 0.5
+    assert math.hypot(*(tr.pose[-1, :2] - ref.pose[-1, :2])) <= 0.002
+    fa, fm = ref.extra["finger_contact"], tr.extra["finger_contact"]
+    kinds = [e.kind for e in ref.events]
+    assert kinds == ["slide_to_stick", "stick_to_slide"]
+    t_switch = np.array([e.t for e in ref.events])
+    away = np.min(np.abs(ref.t[:, None] - t_switch[None, :]), axis=1) > 0.02
+    away[0] = False  # the engine's initial row has no force yet
+    assert np.mean(fm[away] == fa[away]) >= 0.95  # measured 0.99 for both
+    stick = away & (fa == "stick")
+    assert stick.sum() >= 10 and np.mean(fm[stick] == "stick") >= 0.9
+    # the force: on the cone while sliding, inside it while sticking, the same sign
+    fn, ft = tr.normal_force, tr.extra["tangential_force"]
+    pressed = fn > 0
+    slide = pressed & (fm == "slide")
+    assert np.allclose(np.abs(ft[slide]), 0.213 * fn[slide], rtol=2e-3)
+    assert np.all(np.abs(ft[pressed & (fm == "stick")]) < 0.213 * fn[pressed & (fm == "stick")])
+    big = pressed & (np.abs(ref.extra["tangential_force"]) > 0.02)
+    assert big.sum() > 30 and np.mean(np.sign(ft[big]) == np.sign(ref.extra["tangential_force"][big])) >= 0.95
+
+
+def test_finger_friction_with_one_stiff_time_constant_loses_the_object():
+    """The root cause of the old failure: with the friction rows' 5 ms throughout, a fast-
+    sliding contact is pushed apart (MuJoCo's soft cone turns slip into separation, about
+    mu_c b v_slip with b = 2/tau), chatters and is lost for whole output rows."""
+    sim = mb.MujocoSimulator(contact_slide_friction_solref=0.0)
+    with pytest.raises(BackendError) as info:
+        sim.run(finger_friction(0.08))
+    assert info.value.kind == "lost_contact" and info.value.t > 0.6  # late: fast slip
+
+
+def test_frictionless_pushes_report_no_friction_columns(triangle_run):
+    _sc, tr = triangle_run
+    assert dict(tr.extra) == {}
 
 
 # ---------------------------------------------------------------------------------------
