@@ -110,11 +110,11 @@ Failure detection (:class:`~pushpose.errors.BackendError`)
   :data:`UNSTABLE_SPEED_FACTOR` (10) times the finger's top speed plus 0.1 m/s: an inelastic
   finger and dissipative friction cannot make the object outrun the finger like that.
 * ``"lost_contact"``: the finger's half-radius disc swept through the object during a step
-  without contact (tunnelling), or contact went while the finger's acceleration pointed
-  into the object (component along the last normal above half its magnitude) and stayed
-  away for :data:`LOST_CONTACT_S` (at least :data:`LOST_CONTACT_MIN_STEPS` steps). Contact
-  that ends otherwise (the finger slowing down, or sliding off a vertex) is a legitimate
-  ``contact_lost`` event, as is the finger catching the object again later.
+  without contact (tunnelling); and, after the run, no contact on output rows where the
+  analytic model still has it (:class:`pushpose.engines.common.EngineSimulator`). A contact
+  that ends where the exact model's ends too (the finger slowing down, sliding off a vertex,
+  the object turning away on a frictionless plane) is a legitimate ``contact_lost`` event, as
+  is the finger catching the object again later.
 
 Measurements behind the defaults (Figure 5 triangle, s0 = 0.03, 0.05, 0.08, 0.14, 0.26 m,
 against a DOP853 solution with the same support points; see the tests): the error is first
@@ -165,8 +165,6 @@ except ImportError:  # pragma: no cover - numba is a dependency; plain Python st
 
 __all__ = [
     "CONTACT_GAP_TOL",
-    "LOST_CONTACT_MIN_STEPS",
-    "LOST_CONTACT_S",
     "UNSTABLE_SPEED_FACTOR",
     "VERTEX_TOL_M",
     "ImplicitSupportFriction",
@@ -178,11 +176,6 @@ Array = NDArray[np.float64]
 
 #: A contact point closer than this to a polygon vertex is a vertex contact, m.
 VERTEX_TOL_M = 1e-6
-#: Contact may vanish for this long (s) before a finger still accelerating into the object
-#: counts as having lost it.
-LOST_CONTACT_S = 0.01
-#: ... and for at least this many steps.
-LOST_CONTACT_MIN_STEPS = 5
 #: The object is unstable when its speed exceeds this many times the finger's top speed.
 UNSTABLE_SPEED_FACTOR = 10.0
 #: Floor of the unstable-speed bound, m/s.
@@ -833,7 +826,6 @@ class _Run:
         vf_top = float(np.max(np.linalg.norm(self.motion.velocity(tb), axis=1)))
         v_cap = UNSTABLE_SPEED_FACTOR * vf_top + UNSTABLE_SPEED_FLOOR
         radius = obj.radius()
-        lost_limit = max(LOST_CONTACT_MIN_STEPS, math.ceil(LOST_CONTACT_S / dt))
 
         t_out = np.arange(n_out + 1) * sc.output_dt
         fing = np.zeros((n_out + 1, 2))
@@ -859,15 +851,11 @@ class _Run:
         mode_last: str | None = mode_out[0]
         feature_last = _feature_name(obj, sc.start.s0)
         in_contact = True
-        lost_run = 0
         pen_max = 0.0
         track_max = 0.0
         moving = False
         lx = ly = 0.0
         mode = mode_last
-        pressing = False
-        nf = finger.normal(float(finger.u_internal(u0)))
-        n_last = (float(nf[0]), float(nf[1]))  # contact normal into the object
 
         for k in range(1, self.n_steps + 1):
             self.k = k
@@ -952,19 +940,12 @@ class _Run:
                         events.append(Event(t, kind, f"{feature_last} -> {feature}"))
                     feature_last = feature
                 mode_last = mode
-                lost_run = 0
-                n_last = (nx, ny)
             else:
                 if in_contact:
                     events.append(Event(t, "contact_lost", "the finger left the object"))
                     in_contact = False
                     mode_last = None
-                    # was the finger pressing into the object when contact went?
-                    acc = self.motion.acceleration(t)
-                    amag = math.hypot(acc[0], acc[1])
-                    pressing = amag > 0.0 and (acc[0] * n_last[0] + acc[1] * n_last[1] > 0.5 * amag)
-                lost_run += 1
-                self._check_lost(t, k, lost_run if pressing else 0, lost_limit)
+                self._check_tunnelling(t, k)
 
             if k % per_out == 0:
                 i = k // per_out
@@ -1025,10 +1006,11 @@ class _Run:
         u = math.degrees(math.atan2(wy - fy, wx - fx) - float(self.finger.angle))
         return u, s_c
 
-    def _check_lost(self, t: float, k: int, lost_run: int, limit: int) -> None:
-        """Fail when the finger passed through the object, or lost an object it was
-        accelerating into (``lost_run``: steps without contact since it went while the
-        finger pressed into the object; 0 when it went otherwise)."""
+    def _check_tunnelling(self, t: float, k: int) -> None:
+        """Fail when the finger passed through the object during a step without contact.
+        Losing the object is judged against the analytic model after the run
+        (:class:`pushpose.engines.common.EngineSimulator`): on a frictionless plane or at a
+        vertex the exact model loses contact too while the finger still pushes."""
         fx, fy = self.fbody.position
         prev = self.P[k - 1]
         # tunnelling: the finger's half-radius disc swept through the object this step
@@ -1036,15 +1018,6 @@ class _Run:
         if hit is not None and hit.shape is not None:
             raise BackendError(
                 f"pymunk: the finger passed through the object at t = {t:.6g} s", kind="lost_contact", t=t
-            )
-        if lost_run >= limit:
-            gap = self.poly.point_query((fx, fy)).distance - self.finger.radius
-            raise BackendError(
-                f"pymunk: the finger lost the object at t = {t:.6g} s: no contact for "
-                f"{lost_run} steps since it went while the finger accelerated into it "
-                f"(gap {gap:.3g} m)",
-                kind="lost_contact",
-                t=t,
             )
 
 
