@@ -30,7 +30,6 @@ from pushpose.analytic.kernels import (
     FS_SLIDE_NEG,
     FS_SLIDE_POS,
     FS_STICK,
-    SMOOTH,
     VERTEX,
     contact_dynamics,
     finger_curve,
@@ -410,7 +409,6 @@ def integrate(model, form, y0, mode0, k0, fs0, t0, t_grid, rtol, atol, h_max, li
             lams[n_fill] = 0.0
             phis[n_fill] = 0.0
             n_fill += 1
-    _ = SMOOTH
     return (
         Y,
         modes,

@@ -321,6 +321,20 @@ def _gauss_objective(z, model, theta, mug_a):
 
 
 @njit(cache=True)
+def _start_geometry(y0, mode, k, model):
+    """At the start: finger tangent alpha', its normal, and the contact point R beta (world)."""
+    fkind, fp, okind, verts, S = model[0], model[1], model[2], model[3], model[4]
+    theta = y0[2]
+    _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y0[6])
+    bx, by, _, _, _, _ = object_curve(okind, verts, S, mode, k, y0[7])
+    c = math.cos(theta)
+    sn = math.sin(theta)
+    rx = c * bx - sn * by
+    ry = sn * bx + c * by
+    return a1x, a1y, nfx, nfy, rx, ry
+
+
+@njit(cache=True)
 def initial_accelerations(y0, mode, k, model):
     """Accelerations (ax, ay, wdot, lambda, iterations) at the start from rest.
 
@@ -331,14 +345,9 @@ def initial_accelerations(y0, mode, k, model):
     paper's fixed point (16)-(18). Solved by damped Newton in the plane (2 unknowns).
     ``iterations`` is negative when Newton did not converge.
     """
-    fkind, fp, okind, verts, S, _fr, eta2, mug_a, _breaks, acc, _p0, _v0, _mu_c = model
+    eta2, mug_a, acc = model[6], model[7], model[9]
     theta = y0[2]
-    _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y0[6])
-    bx, by, _, _, _, _ = object_curve(okind, verts, S, mode, k, y0[7])
-    c = math.cos(theta)
-    sn = math.sin(theta)
-    rx = c * bx - sn * by
-    ry = sn * bx + c * by
+    a1x, a1y, nfx, nfy, rx, ry = _start_geometry(y0, mode, k, model)
     afx = acc[0, 0]
     afy = acc[0, 1]
     cv = np.array([-a1y, a1x, a1x * rx + a1y * ry])
@@ -446,19 +455,6 @@ START_OK = 0
 START_NO_MODE = 1  # no consistent contact mode from rest (Painleve-type)
 START_NOT_UNIQUE = 2  # several consistent modes (Painleve-type)
 START_NO_CONVERGENCE = 3
-
-
-@njit(cache=True)
-def _start_geometry(y0, mode, k, model):
-    fkind, fp, okind, verts, S = model[0], model[1], model[2], model[3], model[4]
-    theta = y0[2]
-    _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y0[6])
-    bx, by, _, _, _, _ = object_curve(okind, verts, S, mode, k, y0[7])
-    c = math.cos(theta)
-    sn = math.sin(theta)
-    rx = c * bx - sn * by
-    ry = sn * bx + c * by
-    return a1x, a1y, nfx, nfy, rx, ry
 
 
 @njit(cache=True)
