@@ -108,8 +108,14 @@ def table1_peak_memory() -> dict[str, float]:
         wall = time.perf_counter() - t0
         if proc.returncode != 0:
             raise RuntimeError("table1 failed")
-    return {"median_s": wall, "iqr_s": 0.0, "min_s": wall, "max_s": wall, "runs": 1,
-            "peak_memory_mb": peak / 2**20}
+    return {
+        "median_s": wall,
+        "iqr_s": 0.0,
+        "min_s": wall,
+        "max_s": wall,
+        "runs": 1,
+        "peak_memory_mb": peak / 2**20,
+    }
 
 
 def triangle() -> pushpose.Scenario:

@@ -4,6 +4,7 @@ killed run."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -31,8 +32,16 @@ def test_run_writes_the_contract_outputs(gate_run):
     for name in ("index.html", "summary.md", "metrics.csv", "samples.csv", "data/trajectories.parquet"):
         assert (gate_run / name).stat().st_size > 0, name
     m = pd.read_csv(gate_run / "metrics.csv")
-    assert list(m.columns[:8]) == ["scenario", "sample", "backend", "u_max_deg", "theta_end_deg",
-                                   "position_end_m", "sensitive", "within_tolerance"]
+    assert list(m.columns[:8]) == [
+        "scenario",
+        "sample",
+        "backend",
+        "u_max_deg",
+        "theta_end_deg",
+        "position_end_m",
+        "sensitive",
+        "within_tolerance",
+    ]
     assert set(m["backend"]) == {"pymunk", "mujoco"} and len(m) == 20
     tidy = pd.read_parquet(gate_run / "data" / "trajectories.parquet")
     assert list(tidy.columns[:3]) == ["scenario", "sample", "backend"]
@@ -115,7 +124,9 @@ def test_unwritable_output_folder_is_exit_2(tmp_path, capsys):
             out = target / "sub"
         else:
             out = ro / "sub"
-        code = main(["run", str(SCENARIOS / "hexagon.toml"), "--backend", "analytic", "--out", str(out), "--quiet"])
+        code = main(
+            ["run", str(SCENARIOS / "hexagon.toml"), "--backend", "analytic", "--out", str(out), "--quiet"]
+        )
         assert code == 2 and "--out" in capsys.readouterr().err
     finally:
         ro.chmod(0o700)
@@ -125,8 +136,21 @@ def test_a_killed_run_resumes_without_recomputing(tmp_path):
     scenario = tmp_path / "sweep.toml"
     scenario.write_text((GATE / "figure5.toml").read_text().replace("num = 10", "num = 12"))
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "pushpose.cli", "run", str(scenario), "--backend", "pymunk", "--out", str(out),
-           "--workers", "1", "--quiet", "--no-report"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "pushpose.cli",
+        "run",
+        str(scenario),
+        "--backend",
+        "pymunk",
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+        "--no-report",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     cache = out / "data" / "cache" / "gate-figure5" / "pymunk"
     deadline = time.time() + 240
@@ -136,11 +160,14 @@ def test_a_killed_run_resumes_without_recomputing(tmp_path):
     proc.wait()
     finished = sorted(cache.glob("*.parquet"))
     assert 3 <= len(finished) < 12, "the kill came too late to test resuming"
-    assert not list(cache.glob(".*.tmp")) or True  # a temporary file may remain; it is never read
     stamps = {p.name: p.stat().st_mtime_ns for p in finished}
-    rerun = subprocess.run(cmd[:-2] + ["--no-report"], capture_output=True, text=True, timeout=600)
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
-    assert f"{len(finished) + 12} reused" not in rerun.stderr  # analytic was killed too
+    computed, reused = (
+        int(v) for v in re.search(r"(\d+) pushes computed, (\d+) reused", rerun.stderr).groups()
+    )
+    assert computed + reused == 24  # 12 samples on pymunk and on the analytic reference
+    assert reused >= len(finished)  # at least every pymunk push that had finished
     for p in finished:
         assert p.stat().st_mtime_ns == stamps[p.name], f"{p.name} was recomputed"
     assert len(list(cache.glob("*.parquet"))) == 12
