@@ -32,7 +32,7 @@ from typing import Any
 import pandas as pd
 
 from pushpose.atomic import atomic_write, atomic_write_text
-from pushpose.errors import BackendError, BackendUnavailable, ScenarioError
+from pushpose.errors import BackendError, ScenarioError
 from pushpose.scenario import Scenario, load_scenario
 
 __all__ = ["Job", "RunResult", "run_scenarios"]
@@ -97,12 +97,7 @@ def _run_job(job: Job) -> dict[str, Any]:
     record: dict[str, Any] = {"scenario": job.scenario_name, "sample": job.index, "backend": job.backend}
     try:
         traj = make_backend(job.backend).run(job.scenario)
-    except (BackendError, ScenarioError, BackendUnavailable) as exc:
-        record.update(status="failed", error=f"{type(exc).__name__}: {exc}", key=job.key)
-        atomic_write_text(job.path.with_suffix(".failed.json"), json.dumps(record))
-        job.path.unlink(missing_ok=True)
-        return record
-    except Exception as exc:  # an engine's unexpected exception is a failed sample, not a crash
+    except Exception as exc:  # a backend error, or an engine's unexpected one: a failed sample, not a crash
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}", key=job.key)
         atomic_write_text(job.path.with_suffix(".failed.json"), json.dumps(record))
         job.path.unlink(missing_ok=True)

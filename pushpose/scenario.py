@@ -143,24 +143,15 @@ class Scenario:
 
     def replace_value(self, dotted_key: str, value: Any) -> Scenario:
         """Return a copy with one scalar field (for example ``"start.s0"``) replaced."""
+        if dotted_key == "output.dt":
+            return dataclasses.replace(self, output_dt=value)
         table, _, key = dotted_key.partition(".")
-        if not key:
-            if table in ("output_dt",):
-                return dataclasses.replace(self, **{table: value})
-            raise ScenarioError(f"cannot vary '{dotted_key}'", file=self.source, key="sweep")
-        mapping = {
-            "object": "object",
-            "finger": "finger",
-            "plane": "plane",
-            "start": "start",
-            "contact": "contact",
-        }
-        if table not in mapping or "." in key:
+        if table not in ("object", "finger", "plane", "start", "contact") or not key or "." in key:
             raise ScenarioError(f"cannot vary '{dotted_key}'", file=self.source, key="sweep.parameter")
-        sub = getattr(self, mapping[table])
+        sub = getattr(self, table)
         if key not in {f.name for f in dataclasses.fields(sub)}:
             raise ScenarioError(f"unknown field '{dotted_key}'", file=self.source, key="sweep.parameter")
-        return dataclasses.replace(self, **{mapping[table]: dataclasses.replace(sub, **{key: value})})
+        return dataclasses.replace(self, **{table: dataclasses.replace(sub, **{key: value})})
 
     def samples(self) -> list[tuple[float | None, Scenario]]:
         """The sweep's samples as ``(value, scenario)``; one ``(None, self)`` without a sweep."""

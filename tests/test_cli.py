@@ -197,3 +197,18 @@ def test_console_script_runs_in_a_fresh_process(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert pd.read_csv(out)["contact"].eq("smooth").all()
+
+
+@pytest.mark.parametrize(
+    "sweep,key",
+    [
+        ('parameter = "start.nope"\nvalues = [1.0]', "sweep.parameter"),
+        ('parameter = "name"\nvalues = [1.0]', "sweep.parameter"),
+        ('parameter = "start.s0"\nvalues = [0.05, 0.1]', "sweep.values[1]"),  # 0.1 is a vertex
+        ('parameter = "start.s0"\nstart = 0.01\nstop = 0.02\nnum = 0', "sweep.num"),
+    ],
+)
+def test_bad_sweeps_name_their_key(tmp_path, capsys, sweep, key):
+    path = _write(tmp_path, BASE + "\n[sweep]\n" + sweep + "\n")
+    code, err = _run(["simulate", path, "--out", tmp_path / "o.csv"], capsys)
+    assert code == 2 and f": {key}:" in err and len(err.strip().splitlines()) == 1
