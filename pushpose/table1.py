@@ -116,7 +116,16 @@ def _read_done(path: Path) -> dict[int, dict[str, Any]]:
 
 
 def _append(path: Path, records: list[dict[str, Any]]) -> None:
+    """Append one JSON line per record, flushed and fsynced; a line cut by an earlier kill
+    is first ended, so it stays alone (and unread) instead of corrupting the next record."""
+    cut = False
+    if path.exists() and path.stat().st_size > 0:
+        with path.open("rb") as fh:
+            fh.seek(-1, os.SEEK_END)
+            cut = fh.read(1) != b"\n"
     with path.open("a", encoding="utf-8") as fh:
+        if cut:
+            fh.write("\n")
         for rec in records:
             fh.write(json.dumps(rec) + "\n")
         fh.flush()

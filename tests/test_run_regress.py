@@ -176,3 +176,22 @@ def test_a_killed_run_resumes_without_recomputing(tmp_path):
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert "0 pushes computed" in again.stderr
     shutil.rmtree(out)
+
+
+def test_a_sample_that_fails_on_one_backend_is_recorded_and_the_others_go_on(tmp_path, capsys):
+    text = (GATE / "figure5.toml").read_text()
+    text = text.replace("start = 0.002\nstop = 0.337\nnum = 10", "values = [0.08, 0.2]")
+    text += "\n[backends.mujoco]\nmax_penetration = 1e-9\n"  # MuJoCo's soft contact always exceeds it
+    path = tmp_path / "failing.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    m = pd.read_csv(out / "metrics.csv")
+    mj, pm = m[m.backend == "mujoco"], m[m.backend == "pymunk"]
+    assert (mj.status == "failed").all() and mj.error.str.contains("penetration").all()
+    assert (pm.status == "ok").all() and pm.within_tolerance.all()
+    assert "penetration" in (out / "index.html").read_text()
+    capsys.readouterr()
+    assert main(["regress", str(out)]) == 1
+    fails = [line for line in capsys.readouterr().out.splitlines() if line.startswith("FAIL")]
+    assert len(fails) == 2 and all("mujoco: status" in line for line in fails)
