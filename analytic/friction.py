@@ -205,26 +205,34 @@ def _edge_integral(x0: float, x1: float, h: float) -> float:
 
 
 @njit(cache=True)
+def _edge_frame(verts, k, cx, cy):
+    """Edge k seen from c: unit tangent (tx, ty), outward normal (nx, ny), the signed distance
+    h of c's edge line, the tangential coordinate tau0 of the edge's start and its length
+    (on the edge p - c = h n + tau t, tau in [tau0, tau0 + length])."""
+    n = verts.shape[0]
+    ax = verts[k, 0]
+    ay = verts[k, 1]
+    j = k + 1 if k + 1 < n else 0
+    ex = verts[j, 0] - ax
+    ey = verts[j, 1] - ay
+    length = math.sqrt(ex * ex + ey * ey)
+    tx = ex / length
+    ty = ey / length
+    nx = ty
+    ny = -tx
+    dx = ax - cx
+    dy = ay - cy
+    return tx, ty, nx, ny, dx * nx + dy * ny, dx * tx + dy * ty, length
+
+
+@njit(cache=True)
 def _polygon_near(verts, cx, cy):
     n = verts.shape[0]
     gx = 0.0
     gy = 0.0
     phi = 0.0
     for k in range(n):
-        ax = verts[k, 0]
-        ay = verts[k, 1]
-        j = k + 1 if k + 1 < n else 0
-        ex = verts[j, 0] - ax
-        ey = verts[j, 1] - ay
-        length = math.sqrt(ex * ex + ey * ey)
-        tx = ex / length
-        ty = ey / length
-        nx = ty
-        ny = -tx
-        dx = ax - cx
-        dy = ay - cy
-        h = dx * nx + dy * ny
-        tau0 = dx * tx + dy * ty
+        _tx, _ty, nx, ny, h, tau0, length = _edge_frame(verts, k, cx, cy)
         ie = _edge_integral(tau0, tau0 + length, h)
         gx += nx * ie
         gy += ny * ie
@@ -340,20 +348,7 @@ def _polygon_near_linear(verts, cx, cy, rho0, gx, gy):
     qx = 0.0
     qy = 0.0
     for k in range(n):
-        ax = verts[k, 0]
-        ay = verts[k, 1]
-        j = k + 1 if k + 1 < n else 0
-        ex = verts[j, 0] - ax
-        ey = verts[j, 1] - ay
-        length = math.sqrt(ex * ex + ey * ey)
-        tx = ex / length
-        ty = ey / length
-        nx = ty
-        ny = -tx
-        dx = ax - cx
-        dy = ay - cy
-        h = dx * nx + dy * ny
-        tau0 = dx * tx + dy * ty
+        tx, ty, nx, ny, h, tau0, length = _edge_frame(verts, k, cx, cy)
         i1, ix, i3 = _edge_moments(tau0, tau0 + length, h)
         e = (rho_c + h * (gx * nx + gy * ny)) * i1 + (gx * tx + gy * ty) * ix
         sx += nx * e
