@@ -9,7 +9,7 @@ import numpy as np
 
 from pushpose.reports.base import Section
 from pushpose.reports.data import REFERENCE, ReportData
-from pushpose.reports.drawing import poses_at, push_shapes, world_outlines
+from pushpose.reports.drawing import drawn_at, push_shapes
 from pushpose.reports.html import esc, figure_html
 
 __all__ = ["AnimationSection"]
@@ -38,11 +38,8 @@ class AnimationSection(Section):
             times = np.linspace(float(base["t"].iloc[0]), t_end, self.frames)
             drawn = {}
             for b, tr in pushes.items():
-                at = poses_at(tr, times)
                 drawn[b] = {
-                    "object": world_outlines(shapes.object, at["x"], at["y"], at["theta"]),
-                    "finger": shapes.finger[None]
-                    + np.stack([at["finger_x"], at["finger_y"]], axis=-1)[:, None],
+                    **drawn_at(shapes, tr, times),
                     "end": float(tr["t"].iloc[-1]),
                 }
             pts = np.concatenate(

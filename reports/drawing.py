@@ -75,3 +75,13 @@ def poses_at(traj: pd.DataFrame, times: np.ndarray) -> dict[str, np.ndarray]:
         vals[times < t[ok][0] - 1e-12] = np.nan
         out[col] = vals
     return out
+
+
+def drawn_at(shapes: PushShapes, traj: pd.DataFrame, times: np.ndarray) -> dict[str, np.ndarray]:
+    """World outlines of the object ``(k, m, 2)`` and the finger ``(k, f, 2)`` of one push at
+    ``times`` (k,), m."""
+    at = poses_at(traj, times)
+    return {
+        "object": world_outlines(shapes.object, at["x"], at["y"], at["theta"]),
+        "finger": shapes.finger[None] + np.stack([at["finger_x"], at["finger_y"]], axis=-1)[:, None],
+    }

@@ -10,7 +10,7 @@ import numpy as np
 
 from pushpose.reports.base import Section
 from pushpose.reports.data import REFERENCE, ReportData
-from pushpose.reports.drawing import poses_at, push_shapes, world_outlines
+from pushpose.reports.drawing import drawn_at, push_shapes
 from pushpose.reports.html import esc, figure_html
 
 __all__ = ["TopDownSection"]
@@ -38,11 +38,8 @@ class TopDownSection(Section):
             times = np.linspace(t[0], t[-1], self.instants)
             drawn = {}
             for b, tr in pushes.items():
-                at = poses_at(tr, times)
                 drawn[b] = {
-                    "object": world_outlines(shapes.object, at["x"], at["y"], at["theta"]),
-                    "finger": shapes.finger[None]
-                    + np.stack([at["finger_x"], at["finger_y"]], axis=-1)[:, None],
+                    **drawn_at(shapes, tr, times),
                     "finger_path": tr[["finger_x", "finger_y"]].to_numpy(float),
                     "centroid_path": tr[["x", "y"]].to_numpy(float),
                     "t": tr["t"].to_numpy(float),
