@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pushpose.atomic import atomic_write, atomic_write_text
+from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.scenario import ContactSpec, Scenario, load_scenario
 
 __all__ = ["CASES", "run_assumption_costs"]
@@ -99,8 +99,7 @@ def run_assumption_costs(
     from pushpose.analytic.table import table_for
     from pushpose.errors import BackendError, ScenarioError
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(out)
     base = dataclasses.replace(load_scenario(scenario), sweep=None)
     shape_perimeter = build_model(base).shape.perimeter
     s_values = np.linspace(0.0, shape_perimeter, samples, endpoint=False) + 0.37 * shape_perimeter / samples

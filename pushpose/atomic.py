@@ -7,7 +7,25 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_text"]
+__all__ = ["atomic_write", "atomic_write_bytes", "atomic_write_text", "output_folder"]
+
+
+def output_folder(path: str | Path, *subfolders: str) -> Path:
+    """Create the output folder ``path`` (and ``subfolders`` inside it) and check it is
+    writable; a ScenarioError naming ``--out`` otherwise (exit 2 on the command line)."""
+    from pushpose.errors import ScenarioError
+
+    out = Path(path)
+    try:
+        for sub in ("", *subfolders):
+            (out / sub).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(
+            f"cannot create the output folder: {exc.strerror}", file=str(out), key="--out"
+        ) from None
+    if not os.access(out, os.W_OK):
+        raise ScenarioError("output folder is not writable", file=str(out), key="--out")
+    return out
 
 
 def atomic_write(path: Path, write: Callable[[Path], None]) -> None:

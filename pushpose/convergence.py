@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pushpose.atomic import atomic_write, atomic_write_text
+from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.compare import agreement
 from pushpose.errors import BackendError, ScenarioError
 from pushpose.scenario import MotionSegment, Scenario
@@ -223,13 +223,7 @@ def run_study(
 
     chosen = _select(engines, recipes)
     _check_values(n_values, dt_values, samples)
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ScenarioError(
-            f"cannot create the output folder: {exc.strerror}", file=str(out), key="--out"
-        ) from None
+    out = output_folder(out_dir)
     base_sc = _strip_swept(scenario if scenario is not None else figure5_scenario())
     plan = [(r, cfg) for r in chosen for cfg in _configs(r, n_values, dt_values)]
     unique = list(dict.fromkeys((r, n, dt) for r, (_, n, dt) in plan))

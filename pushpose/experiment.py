@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pushpose.atomic import atomic_write, atomic_write_text
+from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.errors import BackendError, BackendUnavailable, ScenarioError
 from pushpose.scenario import Scenario, load_scenario
 
@@ -495,17 +495,6 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
 # ---------------------------------------------------------------------------------------
 
 
-def _check_out(out: Path) -> None:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ScenarioError(
-            f"cannot create the output folder: {exc.strerror}", file=str(out), key="--out"
-        ) from None
-    if not os.access(out, os.W_OK):
-        raise ScenarioError("output folder is not writable", file=str(out), key="--out")
-
-
 def _save_figure(fig, path: Path) -> None:
     atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=110, bbox_inches="tight"))
 
@@ -671,7 +660,7 @@ def run_experiment(
     chosen_backends = _check_backends(backends)
     loaded = _load_all(scenarios)
     out = Path(out_dir)
-    _check_out(out)
+    output_folder(out)
     plan = [(sc, _select(sweep_values(sc), samples, sc)) for sc in loaded]
     jobs = _plan(plan, chosen_backends, out)
     records, computed = run_pushes(jobs, workers=workers, progress=progress)
@@ -744,7 +733,7 @@ def feasible_poses(
         raise ScenarioError(f"tolerance must be > 0 deg, got {tolerance_deg!r}", key="--tolerance")
     chosen_backends = _check_backends(backends)
     out = Path(out_dir)
-    _check_out(out)
+    output_folder(out)
     values = sweep_values(sc)
     jobs = _plan([(sc, _select(values, [float(s0)], sc))], chosen_backends, out)
     records, _ = run_pushes(jobs, workers=workers, progress=progress)

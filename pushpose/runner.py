@@ -31,7 +31,7 @@ from typing import Any
 
 import pandas as pd
 
-from pushpose.atomic import atomic_write, atomic_write_text
+from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.errors import BackendError, ScenarioError
 from pushpose.scenario import Scenario, load_scenario
 
@@ -154,18 +154,6 @@ class RunResult:
     skipped: list[tuple[str, str, str]]
 
 
-def _check_out_dir(out: Path) -> None:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "data" / "cache").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ScenarioError(
-            f"cannot create the output folder: {exc.strerror}", file=str(out), key="--out"
-        ) from None
-    if not os.access(out, os.W_OK):
-        raise ScenarioError("output folder is not writable", file=str(out), key="--out")
-
-
 def plan_jobs(
     scenarios: Sequence[Scenario], backends: Sequence[str], out: Path
 ) -> tuple[list[Job], list[tuple[str, str, str]]]:
@@ -261,7 +249,7 @@ def run_scenarios(
     if REFERENCE not in chosen:
         chosen.insert(0, REFERENCE)
     out = Path(out)
-    _check_out_dir(out)
+    output_folder(out, "data/cache")
     jobs, skipped = plan_jobs(scenarios, chosen, out)
     for name, backend, reason in skipped:
         if progress:

@@ -26,7 +26,7 @@ from typing import Any
 
 import pandas as pd
 
-from pushpose.atomic import atomic_write_text
+from pushpose.atomic import atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
 
 __all__ = ["TOLERANCE_DEG", "TOLERANCE_LINE_M", "run_table1", "run_tests"]
@@ -207,13 +207,7 @@ def run_table1(
     for row in counts:
         if row not in ROWS:
             raise ScenarioError(f"unknown Table 1 row '{row}' (known: {', '.join(ROWS)})", key="--rows")
-    out = Path(out)
-    try:
-        (out / "results").mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ScenarioError(
-            f"cannot create the output folder: {exc.strerror}", file=str(out), key="--out"
-        ) from None
+    out = output_folder(out, "results")
     paths = {row: out / "results" / f"{row}-seed{seed}.jsonl" for row in counts}
     results = {row: _read_done(paths[row]) for row in counts}
     todo = [(row, i) for row, n in counts.items() for i in range(n) if i not in results[row]]
