@@ -76,7 +76,7 @@ def _cmd_backends(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from pushpose.runner import run_scenarios
+    from pushpose.studies.runner import run_scenarios
 
     t0 = time.perf_counter()
     res = run_scenarios(
@@ -105,8 +105,14 @@ def _cmd_regress(args: argparse.Namespace) -> int:
 
     import pandas as pd
 
-    from pushpose.regress import baseline_payload, check_baseline, check_gate, load_metrics, write_junit
-    from pushpose.runner import run_scenarios
+    from pushpose.studies.regress import (
+        baseline_payload,
+        check_baseline,
+        check_gate,
+        load_metrics,
+        write_junit,
+    )
+    from pushpose.studies.runner import run_scenarios
 
     # run folders and metrics.csv files are read; scenario files are run
     is_metrics = [Path(t).is_dir() or t.endswith(".csv") for t in args.targets]
@@ -180,7 +186,7 @@ def _cmd_sense(args: argparse.Namespace) -> int:
 
 
 def _cmd_table1(args: argparse.Namespace) -> int:
-    from pushpose.table1 import run_table1
+    from pushpose.studies.table1 import run_table1
 
     counts = None
     if args.tests:
@@ -209,7 +215,7 @@ def _cmd_table1(args: argparse.Namespace) -> int:
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
-    from pushpose.experiment import (
+    from pushpose.studies.experiment import (
         DEFAULT_BACKENDS,
         DEFAULT_SCENARIOS,
         DEFAULT_SIGMAS_DEG,
@@ -255,7 +261,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
 
 def _cmd_converge(args: argparse.Namespace) -> int:
-    from pushpose.convergence import QUICK, run_study
+    from pushpose.studies.convergence import QUICK, run_study
 
     options = dict(QUICK) if args.quick else {}
     t0 = time.perf_counter()
@@ -280,7 +286,7 @@ def _cmd_converge(args: argparse.Namespace) -> int:
 def _cmd_assumptions(args: argparse.Namespace) -> int:
     from importlib import resources
 
-    from pushpose.assumptions import run_assumption_costs
+    from pushpose.studies.assumptions import run_assumption_costs
 
     if args.samples < 1:
         raise ScenarioError("must be >= 1", key="--samples")

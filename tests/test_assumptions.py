@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from pushpose.assumptions import run_assumption_costs
+from pushpose.studies.assumptions import run_assumption_costs
 
 
 def test_knowing_the_finger_friction_recovers_poses_the_paper_model_misses(tmp_path, monkeypatch):

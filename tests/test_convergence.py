@@ -14,9 +14,9 @@ import pandas as pd
 import pytest
 
 from pushpose.cli import main
-from pushpose.convergence import figure5_scenario, run_study
 from pushpose.errors import BackendError, ScenarioError
 from pushpose.scenario import MotionSegment
+from pushpose.studies.convergence import figure5_scenario, run_study
 
 N_COARSE, N_FINE = 16, 256
 

@@ -10,7 +10,13 @@ from conftest import SCENARIOS
 
 from pushpose.cli import main
 from pushpose.errors import ScenarioError
-from pushpose.experiment import feasible_poses, noise_tolerance_deg, run_experiment, summarize, sweep_values
+from pushpose.studies.experiment import (
+    feasible_poses,
+    noise_tolerance_deg,
+    run_experiment,
+    summarize,
+    sweep_values,
+)
 
 TRIANGLE = SCENARIOS / "figure5-triangle.toml"
 # well away from vertices and unstable starts: the analytic model's own pushes sense

@@ -6,7 +6,7 @@ import json
 
 import pandas as pd
 
-from pushpose.table1 import CSV_COLUMNS, run_table1, run_tests
+from pushpose.studies.table1 import CSV_COLUMNS, run_table1, run_tests
 
 
 def test_tests_are_deterministic_and_classified():

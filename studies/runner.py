@@ -188,8 +188,8 @@ def _provenance(
 ) -> dict[str, Any]:
     from importlib import metadata
 
-    from pushpose.compare import SENSITIVITY_THRESHOLD_DEG_PER_MM
     from pushpose.registry import get_backend
+    from pushpose.studies.compare import SENSITIVITY_THRESHOLD_DEG_PER_MM
 
     pkgs = {}
     for name in ("pushpose", "numpy", "scipy", "numba", "pandas", "pymunk", "mujoco", "matplotlib"):
@@ -302,7 +302,7 @@ def run_scenarios(
 def _tabulate(scenarios, backends, jobs, results, progress):
     from tqdm import tqdm
 
-    from pushpose.compare import agreement, final_contact, sensitivity, tolerance_for
+    from pushpose.studies.compare import agreement, final_contact, sensitivity, tolerance_for
 
     by_name = {sc.name: sc for sc in scenarios}
     sample_rows = []

@@ -7,7 +7,7 @@ few Figure 5 triangle samples (non-sensitive s0, see :data:`DEFAULT_SAMPLES`) on
 configuration. Each push is compared with the
 analytic backend (exact uniform-pressure Coulomb friction):
 
-* ``u_max_deg``, ``theta_end_deg``, ``position_end_m``: :func:`pushpose.compare.agreement`
+* ``u_max_deg``, ``theta_end_deg``, ``position_end_m``: :func:`pushpose.studies.compare.agreement`
   against the analytic push;
 * ``u_self_deg``, ``theta_self_deg``: the same against the finest configuration of the same
   sweep (same engine, recipe and sample). Along dt the analytic error of the default
@@ -55,9 +55,9 @@ import numpy as np
 import pandas as pd
 
 from pushpose.atomic import atomic_write, atomic_write_text, output_folder
-from pushpose.compare import agreement
 from pushpose.errors import BackendError, ScenarioError
 from pushpose.scenario import MotionSegment, Scenario
+from pushpose.studies.compare import agreement
 
 __all__ = [
     "DEFAULT_DT_VALUES",

@@ -136,7 +136,7 @@ def write_junit(path: Path, metrics: pd.DataFrame, failures: list[Failure]) -> N
         elif bool(row["sensitive"]) and not bool(row.get("include_sensitive", False)):
             body = '<skipped message="sensitive sample, kept out of the gate"/>'
             n_skip += 1
-        cases.append(f'  <testcase classname="pushpose.regress" name={name}>{body}</testcase>')
+        cases.append(f'  <testcase classname="pushpose.studies.regress" name={name}>{body}</testcase>')
     n_fail = len(by_key)
     xml = (
         '<?xml version="1.0" encoding="utf-8"?>\n'
