@@ -21,8 +21,8 @@ ENTRY_POINT_GROUP = "pushpose.backends"
 _BUILTIN: dict[str, tuple[str, str]] = {
     # name: (target, install hint)
     "analytic": ("pushpose.analytic.backend:AnalyticSimulator", "pip install pushpose"),
-    "pymunk": ("pushpose.engines.pymunk_backend:PymunkSimulator", "pip install pymunk"),
-    "mujoco": ("pushpose.engines.mujoco_backend:MujocoSimulator", "pip install mujoco"),
+    "pymunk": ("pushpose.engines.pymunk:PymunkSimulator", "pip install pymunk"),
+    "mujoco": ("pushpose.engines.mujoco:MujocoSimulator", "pip install mujoco"),
 }
 _EXTRA: dict[str, tuple[str, str]] = {}
 _CACHE: dict[str, type] = {}

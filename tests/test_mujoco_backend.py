@@ -24,7 +24,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import pushpose
-from pushpose.engines import mujoco_backend as mb
+from pushpose.engines import mujoco as mb
 from pushpose.errors import BackendError, ScenarioError
 from pushpose.geometry import PolygonShape, initial_pose, make_finger, make_object, rot
 from pushpose.motion import FingerMotion

@@ -34,7 +34,8 @@ def test_the_wheel_ships_the_packages_and_the_bundled_scenarios(tmp_path):
     for module in (
         "pushpose/cli.py",
         "pushpose/analytic/kernels.py",
-        "pushpose/engines/mujoco_backend.py",
+        "pushpose/engines/mujoco/backend.py",
+        "pushpose/engines/pymunk/friction.py",
         "pushpose/reports/__init__.py",
         "pushpose/studies/runner.py",
         "pushpose/example_scenario.toml",

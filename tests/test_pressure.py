@@ -454,7 +454,7 @@ def test_engines_agree_with_the_analytic_model(backend, pressure, u_bound):
 
 def test_mujoco_feet_carry_the_loads_and_the_mass_moves():
     mujoco = pytest.importorskip("mujoco")
-    from pushpose.engines import mujoco_backend as mb
+    from pushpose.engines import mujoco as mb
 
     for pressure, n in (
         (PressureSpec("points", points=LEGS), 3),

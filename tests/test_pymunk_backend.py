@@ -21,7 +21,7 @@ from scipy.optimize import minimize
 
 import pushpose
 from pushpose import BackendError, ScenarioError, parse_scenario
-from pushpose.engines.pymunk_backend import (
+from pushpose.engines.pymunk import (
     ImplicitSupportFriction,
     PymunkSimulator,
     torque_bound,

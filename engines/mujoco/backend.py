@@ -1,0 +1,60 @@
+"""The MuJoCo backend class (:class:`MujocoSimulator`)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import mujoco
+
+from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
+from pushpose.geometry import make_finger, make_object
+from pushpose.pressure import scenario_pressure
+from pushpose.scenario import Scenario
+from pushpose.trajectory import Trajectory
+
+from .model import build_model
+from .settings import SETTINGS
+from .stepping import PushRun
+
+__all__ = ["MujocoSimulator"]
+
+
+class MujocoSimulator(EngineSimulator):
+    """A push in MuJoCo: a velocity-driven heavy finger, the object on sliding feet."""
+
+    name = "mujoco"
+    settings = (*SETTINGS, REFERENCE_CHECK)
+
+    @classmethod
+    def version(cls) -> str:
+        return str(mujoco.__version__)
+
+    def recipe(self) -> str:
+        """One line naming the modelling recipe these settings give (the constructor's)."""
+        st = self._overrides
+        if st["support"] == "feet":
+            support = "MuJoCo feet (each support sphere on its own vertical slide)"
+        else:
+            support = "naive: MuJoCo spheres rigid on the object"
+        return f"{support}, {st['cone']} cone, N = {st['support_points']}, dt = {st['dt']:g} s"
+
+    def unsupported(self, scenario: Scenario) -> str | None:
+        if scenario.finger.shape not in ("disc", "ellipse"):
+            return "the mujoco backend models disc and ellipse fingers only"
+        return None
+
+    def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
+        obj = make_object(scenario.object, file=scenario.source)
+        finger = make_finger(scenario.finger)
+        pm = build_model(
+            obj,
+            settings,
+            mass=scenario.object.mass,
+            plane_mu=scenario.plane.mu,
+            g=scenario.plane.g,
+            finger=finger,
+            contact_mu=scenario.contact.mu,
+            pressure=scenario_pressure(scenario, obj),
+        )
+        return PushRun(pm, scenario, obj, finger, settings).run()

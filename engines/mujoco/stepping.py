@@ -1,0 +1,166 @@
+"""Stepping one MuJoCo push: the velocity-driven finger, sub-steps between output rows, checks.
+
+The per-step checks (penetration, missed contacts) use the contacts of the step just
+taken, which belong to its start.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from pushpose.errors import BackendError
+from pushpose.geometry import Finger, ObjectShape, initial_pose
+from pushpose.motion import FingerMotion
+from pushpose.pressure import scenario_pressure
+from pushpose.scenario import Scenario
+from pushpose.trajectory import Event, Trajectory, output_grid
+
+from .checks import ContactWatch, check_health
+from .model import MujocoModel, settle
+from .readout import PushReadout
+from .settings import SLIDE_RATIO
+
+__all__ = ["PushRun"]
+
+
+class PushRun(PushReadout):
+    """One push on a compiled model: stepping, read-out and failure checks."""
+
+    def __init__(
+        self,
+        pm: MujocoModel,
+        scenario: Scenario,
+        obj: ObjectShape,
+        finger: Finger,
+        settings: Mapping[str, Any],
+    ):
+        self.pm, self.scenario, self.obj, self.finger = pm, scenario, obj, finger
+        self.settings = settings
+        self.m = pm.model
+        self.d = mujoco.MjData(self.m)
+        self.motion = FingerMotion.from_segments(scenario.motion)
+        self.f6 = np.zeros(6)
+        self.fromto = np.zeros(6)
+        self.gap_max = float(settings["contact_gap"])
+        self.vtol = float(settings["vertex_tolerance"])
+        self.mu_c = float(scenario.contact.mu)
+        self.tcf_stick = float(settings["contact_friction_solref"])
+        self.tcf_slide = float(settings["contact_slide_friction_solref"]) or self.tcf_stick
+        self.switch_friction = self.mu_c > 0 and pm.finger_pair >= 0 and self.tcf_slide != self.tcf_stick
+
+    # -- the run -------------------------------------------------------------------------
+
+    def run(self) -> Trajectory:
+        pm, m, d, sc, st = self.pm, self.m, self.d, self.scenario, self.settings
+        oq, fq, fd = pm.obj_qpos, pm.finger_qpos, pm.finger_dof
+        u0 = float(self.finger.u_internal(sc.start.u0))
+        d.qpos[oq : oq + 3] = initial_pose(self.finger, self.obj, sc.start.s0, u0)
+        d.qpos[fq : fq + 2] = 0.0
+        if self.switch_friction:  # a push starts in the sticking zone's time constant
+            m.pair_solreffriction[pm.finger_pair, 0] = self.tcf_stick
+        settle(pm, d, float(st["settle_time"]))
+
+        t_out = output_grid(sc.duration, sc.output_dt)
+        n_out = len(t_out)
+        self.rows = {
+            "finger": np.zeros((n_out, 2)),
+            "pose": np.zeros((n_out, 3)),
+            "u": np.full(n_out, np.nan),
+            "s": np.full(n_out, np.nan),
+            "contact": np.empty(n_out, dtype=object),
+            "normal_force": np.zeros(n_out),
+        }
+        if self.mu_c > 0:
+            self.rows["tangential_force"] = np.zeros(n_out)
+            self.rows["finger_contact"] = np.full(n_out, "", dtype=object)
+        self.friction_prev = ""
+        self.events: list[Event] = []
+        self.u_prev = u0
+        self.mode_prev = self.label_prev = "start"
+        dt_req = float(st["dt"])
+        max_pen = float(st["max_penetration"])
+        v_top = float(
+            np.max(np.linalg.norm(self.motion.velocity(np.append(self.motion.breaks, t_out)), axis=1))
+        )
+        speed_limit = float(st["max_speed"]) + v_top
+        watch = ContactWatch(int(st["lost_contact_steps"]), self.gap_max)
+        fg, wg = pm.finger_geom, pm.wall_geom
+
+        pen_max = 0.0
+        track_max = 0.0
+        steps = 0
+        h = h_min = dt_req
+        for i in range(n_out):
+            t_a = float(t_out[i])
+            if i == n_out - 1:  # the last row: the velocity a next step would get
+                d.qvel[fd : fd + 2] = (self.motion.position(t_a + h) - d.qpos[fq : fq + 2]) / h
+                self.record(i, t_a)
+                break
+            span = t_out[i + 1] - t_a
+            n_sub = max(1, math.ceil(span / dt_req - 1e-9))
+            h = span / n_sub
+            m.opt.timestep = h
+            h_min = min(h_min, h)
+            ts = t_a + h * np.arange(n_sub)
+            targets = self.motion.position(ts + h)
+            for k in range(n_sub):
+                d.qvel[fd : fd + 2] = (targets[k] - d.qpos[fq : fq + 2]) / h
+                if k == 0:
+                    self.record(i, t_a)
+                mujoco.mj_step(m, d)
+                steps += 1
+                # the contacts in data now describe the start of this step (time ts[k])
+                cnt, _pos, f_n, f_t, dmin = self.finger_contacts(forces=self.switch_friction)
+                if self.switch_friction and f_n > 0.0:  # the friction time constant for the
+                    # next step by this one's zone: on the cone sliding, inside it sticking
+                    sliding = abs(f_t) >= SLIDE_RATIO * self.mu_c * f_n
+                    m.pair_solreffriction[pm.finger_pair, 0] = self.tcf_slide if sliding else self.tcf_stick
+                if cnt:
+                    pen = -dmin
+                    if pen > pen_max:
+                        pen_max = pen
+                        if pen > max_pen:
+                            raise BackendError(
+                                f"the finger penetrates the object by {pen:.3g} m "
+                                f"(max_penetration {max_pen:.3g} m) at t = {ts[k]:.6g} s",
+                                kind="penetration",
+                                t=float(ts[k]),
+                            )
+                    watch.update(float(ts[k]), True, 0.0)
+                else:  # geom poses in data are still those of the step's start
+                    gap = mujoco.mj_geomDistance(m, d, fg, wg, 1e-3, None)
+                    watch.update(float(ts[k]), False, gap)
+                err = math.hypot(*(d.qpos[fq : fq + 2] - targets[k]))
+                track_max = max(track_max, err)
+            check_health(pm, d, float(t_out[i + 1]), speed_limit)
+
+        r = self.rows
+        return Trajectory(
+            t=t_out,
+            finger=r["finger"],
+            pose=r["pose"],
+            u=r["u"],
+            s=r["s"],
+            contact=r["contact"],
+            normal_force=r["normal_force"],
+            backend="mujoco",
+            scenario=sc.name,
+            events=tuple(self.events),
+            extra={k: r[k] for k in ("tangential_force", "finger_contact") if k in r},
+            meta={
+                "engine": "mujoco",
+                "engine_version": str(mujoco.__version__),
+                "penetration_max_m": float(pen_max),
+                "tracking_error_max_m": float(track_max),
+                "support_points": int(pm.n_support),
+                "support": pm.support,
+                "support_pressure": scenario_pressure(sc, self.obj).kind,
+                "steps": int(steps),
+                "dt_min_s": float(h_min),
+            },
+        )

@@ -1,0 +1,111 @@
+"""The pymunk backend class (:class:`PymunkSimulator`)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
+from pushpose.scenario import Scenario
+from pushpose.simulator import Setting
+from pushpose.trajectory import Trajectory
+
+from .stepping import PushRun
+
+__all__ = ["PymunkSimulator"]
+
+
+class PymunkSimulator(EngineSimulator):
+    """Planar pushing in pymunk with implicit distributed support friction.
+
+    See :mod:`pushpose.engines.pymunk` for the model, the readout and the failure criteria.
+    """
+
+    name = "pymunk"
+    settings = (
+        Setting("dt", 5e-4, "s", "time step (rounded down so it divides the output interval)", minimum=1e-7),
+        Setting(
+            "support_points",
+            1024,
+            "",
+            "number of support points carrying the weight (the realised number is close to it)",
+            minimum=1,
+        ),
+        Setting(
+            "support",
+            "implicit",
+            "",
+            "support friction recipe: implicit (correct), or "
+            "the naive pymunk joint recipes pivots and pivot_gear, for comparison",
+            choices=("implicit", "pivots", "pivot_gear"),
+        ),
+        Setting(
+            "coupling",
+            "contact",
+            "",
+            "implicit recipe: solve support friction together "
+            "with the finger contact's normal row (contact), or alone before pymunk's "
+            "contact solve (none, first-order splitting error)",
+            choices=("contact", "none"),
+        ),
+        Setting("iterations", 30, "", "pymunk solver iterations per step", minimum=1),
+        Setting(
+            "collision_slop",
+            5e-5,
+            "m",
+            "overlap pymunk leaves uncorrected; above "
+            "contact_margin (pymunk's default 0.1 is 10 cm in SI units)",
+            minimum=0.0,
+        ),
+        Setting(
+            "collision_bias",
+            0.0017970074436457143,
+            "",
+            "pymunk's fraction of overlap beyond the slop left after 1 s (its default (1 - 0.1)^60)",
+            minimum=0.0,
+        ),
+        Setting(
+            "contact_margin",
+            1e-5,
+            "m",
+            "the finger's collision disc is this much larger "
+            "than the true one, and the true contact depth is steered to 0, so drift never "
+            "drops the contact for a step",
+            minimum=0.0,
+        ),
+        Setting("max_penetration", 2e-3, "m", "a true contact depth beyond this fails the run", minimum=0.0),
+        REFERENCE_CHECK,
+    )
+
+    @classmethod
+    def version(cls) -> str:
+        import pymunk
+
+        return str(pymunk.version)
+
+    def recipe(self) -> str:
+        """One line naming the modelling recipe these settings give (the constructor's)."""
+        st = self._overrides
+        if st["support"] == "implicit":
+            how = (
+                "with the finger contact's normal row"
+                if st["coupling"] == "contact"
+                else "split from the contact solve"
+            )
+            support = f"pymunk contacts + implicit support friction solved by this project ({how})"
+        elif st["support"] == "pivots":
+            support = "naive: pymunk PivotJoints at the support points (friction along -K^-1 v)"
+        else:
+            support = "naive: one pymunk PivotJoint + GearJoint (force and torque limited apart)"
+        return f"{support}, N = {st['support_points']}, dt = {st['dt']:g} s"
+
+    def unsupported(self, scenario: Scenario) -> str | None:
+        if scenario.finger.shape != "disc":
+            return "the pymunk backend models disc fingers only"
+        n = scenario.duration / scenario.output_dt
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            return "the pymunk backend needs a push duration that is a whole number of output.dt"
+        return None
+
+    def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
+        return PushRun(scenario, settings).run()

@@ -1,0 +1,71 @@
+"""Reading the finger contact out of pymunk's arbiters, and the true ellipse's contact point."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pushpose.geometry import ObjectShape, PolygonShape
+
+__all__ = [
+    "CONTACT_GAP_TOL",
+    "VERTEX_TOL_M",
+    "arbiter_geometry",
+    "arbiter_impulse",
+    "feature_name",
+    "smooth_contact",
+]
+
+#: A contact point closer than this to a polygon vertex is a vertex contact, m.
+VERTEX_TOL_M = 1e-6
+#: An arbiter without impulse counts as contact while the true gap is below this, m.
+CONTACT_GAP_TOL = 1e-6
+
+
+def arbiter_geometry(arbiter, finger_shape, out: list) -> None:
+    """Append (normal into the object, contact point on the object, overlap) for the finger."""
+    a, b = arbiter.shapes
+    if a is not finger_shape and b is not finger_shape:
+        return
+    cps = arbiter.contact_point_set
+    if not cps.points:
+        return
+    nx, ny = cps.normal  # from shapes[0] to shapes[1]
+    pt = min(cps.points, key=lambda p: p.distance)
+    if a is finger_shape:
+        out.append(((nx, ny), (pt.point_b.x, pt.point_b.y), -pt.distance))
+    else:
+        out.append(((-nx, -ny), (pt.point_a.x, pt.point_a.y), -pt.distance))
+
+
+def arbiter_impulse(arbiter, finger_shape, out: list) -> None:
+    """Append the total impulse of the finger's arbiter in the last step (N s)."""
+    a, b = arbiter.shapes
+    if a is finger_shape or b is finger_shape:
+        out.append(tuple(arbiter.total_impulse))
+
+
+def feature_name(obj: ObjectShape, s: float) -> str:
+    if isinstance(obj, PolygonShape):
+        return f"edge {obj.edge_of(float(np.mod(s, obj.perimeter)))}"
+    return "boundary"
+
+
+def smooth_contact(
+    obj, finger, fx: float, fy: float, bx: float, by: float, ang: float
+) -> tuple[float, float]:
+    """(u deg, s m) of the true ellipse's point nearest the finger centre at these poses.
+
+    The engine's 128-gon has facet normals, which would quantise u by up to half a
+    facet's turn; the poses are the engine's, only the readout uses the true shape.
+    """
+    c, s = math.cos(ang), math.sin(ang)
+    rel = (fx - bx, fy - by)
+    local = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
+    s_c = float(obj.s_of_point(local))
+    p = obj.point(s_c)
+    wx = bx + c * p[0] - s * p[1]
+    wy = by + s * p[0] + c * p[1]
+    u = math.degrees(math.atan2(wy - fy, wx - fx) - float(finger.angle))
+    return u, s_c
