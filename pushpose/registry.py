@@ -23,6 +23,7 @@ _BUILTIN: dict[str, tuple[str, str]] = {
     "analytic": ("pushpose.analytic.backend:AnalyticSimulator", "pip install pushpose"),
     "pymunk": ("pushpose.engines.pymunk:PymunkSimulator", "pip install pymunk"),
     "mujoco": ("pushpose.engines.mujoco:MujocoSimulator", "pip install mujoco"),
+    "bullet": ("pushpose.engines.bullet:BulletSimulator", "pip install 'pushpose[bullet]'"),
 }
 _EXTRA: dict[str, tuple[str, str]] = {}
 _CACHE: dict[str, type] = {}

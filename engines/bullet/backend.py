@@ -1,0 +1,57 @@
+"""The Bullet backend class (:class:`BulletSimulator`)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import pybullet as pb
+
+from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
+from pushpose.geometry import DiscFinger, make_finger, make_object
+from pushpose.scenario import Scenario
+from pushpose.trajectory import Trajectory
+
+from .settings import SETTINGS
+from .stepping import PushRun
+
+__all__ = ["BulletSimulator"]
+
+
+class BulletSimulator(EngineSimulator):
+    """A push in PyBullet: a velocity-driven heavy finger, the object on sliding feet."""
+
+    name = "bullet"
+    settings = (*SETTINGS, REFERENCE_CHECK)
+
+    @classmethod
+    def version(cls) -> str:
+        from importlib import metadata
+
+        try:
+            return metadata.version("pybullet")
+        except metadata.PackageNotFoundError:  # pragma: no cover - a source build
+            return f"api {pb.getAPIVersion()}"
+
+    def recipe(self) -> str:
+        """One line naming the modelling recipe these settings give (the constructor's)."""
+        st = self._overrides
+        if st["support"] == "box":
+            return f"naive: one Bullet prism on the ground, default pyramid friction, dt = {st['dt']:g} s"
+        cone = "cone" if st["cone"] else "pyramid"
+        if st["support"] == "feet":
+            feet = "Bullet feet on local x, y slides held by motors and a z slide"
+        else:
+            feet = "Bullet feet on z slides only (MuJoCo's construction; biased friction direction)"
+        return f"{feet}, {cone} friction, N <= {st['support_points']}, dt = {st['dt']:g} s"
+
+    def unsupported(self, scenario: Scenario) -> str | None:
+        if scenario.finger.shape != "disc":
+            return "the bullet backend models disc fingers only"
+        return None
+
+    def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
+        obj = make_object(scenario.object, file=scenario.source)
+        finger = make_finger(scenario.finger)
+        assert isinstance(finger, DiscFinger)
+        return PushRun(scenario, obj, finger, settings).run()

@@ -1,0 +1,105 @@
+"""The Bullet backend's settings and the fixed dimensions of its model."""
+
+from __future__ import annotations
+
+from pushpose.simulator import Setting
+
+__all__ = ["BODY_Z", "MAX_LINKS", "SETTINGS", "SUPPORT_RADIUS", "TINY_MASS", "WALL_HALF"]
+
+#: Height (m) of the object's frame above the floor; the walls extend WALL_HALF about it
+#: and the finger sphere is centred at it. Heights do not enter the planar dynamics.
+BODY_Z = 0.02
+WALL_HALF = 0.005
+#: Radius of a support sphere, m (it only sets where the floor contact is).
+SUPPORT_RADIUS = 1e-3
+#: Mass of the massless-in-principle links of the joint chains (x and y slides), kg.
+TINY_MASS = 1e-6
+#: ``createMultiBody`` quietly builds fewer joints above this many links.
+MAX_LINKS = 128
+
+SETTINGS: tuple[Setting, ...] = (
+    Setting("dt", 1e-3, "s", "time step (shortened so output times fall on steps)", minimum=1e-6),
+    Setting(
+        "support",
+        "feet",
+        "",
+        "support recipe: 'feet' (each support sphere on its own local x, y and z slides, the "
+        "x and y held by stiff motors), 'feet_z' (the MuJoCo construction: each sphere on a "
+        "z slide only; biased in Bullet) or 'box' (naive: one prism on the ground, Bullet's "
+        "default pyramid friction)",
+        choices=("feet", "feet_z", "box"),
+    ),
+    Setting(
+        "support_points",
+        36,
+        "",
+        "requested number of support points (3 Gauss points per sub-triangle of a polygon; "
+        "the actual N, never more, is in meta['support_points']; at most 41 with 'feet')",
+        minimum=1,
+    ),
+    Setting(
+        "cone",
+        True,
+        "",
+        "Bullet's cone friction (enableConeFriction) for the feet recipes; false: pyramid",
+    ),
+    Setting(
+        "foot_mass",
+        1e-3,
+        "kg",
+        "mass of a foot with 'feet' (the rest of its load is a constant applied force)",
+        minimum=1e-9,
+    ),
+    Setting(
+        "foot_gain",
+        1.0,
+        "",
+        "position gain of the motors holding a foot's x and y slides at 0 ('feet')",
+        minimum=0.0,
+    ),
+    Setting("foot_max_force", 100.0, "N", "force bound of the motors holding a foot's slides", minimum=0.0),
+    Setting("iterations", 50, "", "Bullet's solver iterations per step (numSolverIterations)", minimum=1),
+    Setting("finger_mass", 1e5, "kg", "mass of the velocity-driven finger links", minimum=1e-6),
+    Setting(
+        "collision_margin",
+        1e-6,
+        "m",
+        "collision margin of the object's convex walls (Bullet's default 1 mm rounds the shape)",
+        minimum=0.0,
+    ),
+    Setting(
+        "settle_time",
+        0.05,
+        "s",
+        "time the feet settle under their loads before the push (object and finger held still)",
+        minimum=0.0,
+    ),
+    Setting(
+        "max_penetration",
+        5e-4,
+        "m",
+        "fail (kind 'penetration') when the finger penetrates the object deeper",
+        minimum=0.0,
+    ),
+    Setting(
+        "contact_gap",
+        1e-5,
+        "m",
+        "a finger-object gap up to this still counts as contact, with zero force",
+        minimum=0.0,
+    ),
+    Setting(
+        "vertex_tolerance",
+        1e-4,
+        "m",
+        "a contact point this close to a polygon vertex is reported as 'vertex'",
+        minimum=0.0,
+    ),
+    Setting(
+        "max_speed",
+        10.0,
+        "m/s",
+        "fail (kind 'unstable') when the object moves faster than this plus the finger's top speed",
+        minimum=0.0,
+    ),
+)
