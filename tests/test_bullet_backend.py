@@ -1,0 +1,180 @@
+"""The PyBullet backend: support quadrature, support friction against Coulomb's law of the
+same points, agreement with the analytic model, isolation between pushes, availability
+without the extra.
+
+Oracles: the second moment of a polygon (closed form) for the Gauss feet; the Coulomb
+friction wrench of the same support points for a given twist (a direct sum); the analytic
+backend for a push.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pb = pytest.importorskip("pybullet")
+
+from conftest import SCENARIOS  # noqa: E402
+
+from pushpose.conformance import check_backend  # noqa: E402
+from pushpose.engines.bullet import SETTINGS, BulletSimulator, build_world, gauss_support  # noqa: E402
+from pushpose.engines.bullet.stepping import PushRun  # noqa: E402
+from pushpose.errors import BackendError  # noqa: E402
+from pushpose.geometry import DiscFinger, PolygonShape  # noqa: E402
+from pushpose.registry import make_backend  # noqa: E402
+from pushpose.scenario import load_scenario  # noqa: E402
+
+TRI = PolygonShape.from_listed(np.array([[0.0, 0.0], [0.12, 0.0], [0.04, 0.09]]))
+HEX = PolygonShape.from_listed(
+    np.array([[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 6, endpoint=False)]) * 0.05
+)
+MU, G, M = 0.3, 9.81, 0.1
+
+
+def _settings(**over):
+    st = {s.name: s.default for s in SETTINGS}
+    st.update(over)
+    return st
+
+
+def _fig5(s0: float):
+    sc = load_scenario(SCENARIOS / "figure5-triangle.toml")
+    return dataclasses.replace(sc, start=dataclasses.replace(sc.start, s0=s0), sweep=None)
+
+
+@pytest.mark.parametrize("shape", [TRI, HEX])
+@pytest.mark.parametrize("n", [9, 36])
+def test_gauss_feet_integrate_the_second_moment_exactly(shape, n):
+    # the 3-point Gauss rule is exact for quadratics: sum w |p|^2 is the shape's eta^2
+    pts, w = gauss_support(shape, n)
+    assert len(w) <= max(n, 3 * len(shape.vertices))
+    assert w.sum() == pytest.approx(1.0, abs=1e-12)
+    assert np.allclose(w @ pts, 0.0, atol=1e-15)
+    assert w @ (pts * pts).sum(1) == pytest.approx(shape.gyration_sq, rel=1e-12)
+
+
+def _friction_acceleration(support: str, twist: np.ndarray, steps: int = 5):
+    """(Bullet's mean acceleration over ``steps`` steps from the body-frame ``twist``
+    (vx, vy, omega) with the finger far away, Coulomb's for the same points at the mean
+    twist), each (ax, ay, alpha) in m/s^2 and rad/s^2."""
+    st = _settings(support=support)
+    bm = build_world(
+        TRI, st, mass=M, plane_mu=MU, g=G, finger=DiscFinger(radius=0.01), contact_mu=0.0, pressure=None
+    )
+    try:
+        run = PushRun.__new__(PushRun)
+        run.settings = st
+        run._settle(bm, (0.0, 0.0, 0.0), st["dt"])
+        for j in range(3):
+            pb.resetJointState(bm.body, j, 0.0, float(twist[j]), physicsClientId=bm.cid)
+        far = np.array([1.0, 0.0])
+        for _ in range(steps):
+            run._drive(bm, far, np.zeros(2))
+            pb.stepSimulation(physicsClientId=bm.cid)
+        v = np.array([pb.getJointState(bm.body, j, physicsClientId=bm.cid)[1] for j in range(3)])
+        th = pb.getJointState(bm.body, 2, physicsClientId=bm.cid)[0]
+        pts, w = bm.points, bm.weights
+    finally:
+        bm.close()
+    a = (v - twist) / (steps * st["dt"])
+    mean = 0.5 * (v + twist)
+    c, s = math.cos(0.5 * th), math.sin(0.5 * th)
+    pw = pts @ np.array([[c, s], [-s, c]])
+    vel = np.stack([mean[0] - mean[2] * pw[:, 1], mean[1] + mean[2] * pw[:, 0]], axis=1)
+    f = -MU * G * M * w[:, None] * vel / np.linalg.norm(vel, axis=1)[:, None]
+    torque = float((pw[:, 0] * f[:, 1] - pw[:, 1] * f[:, 0]).sum())
+    return a, np.array([*(f.sum(0) / M), torque / (M * TRI.gyration_sq)])
+
+
+@pytest.mark.parametrize("twist", [(0.1, 0.0, 0.0), (0.0, 0.0, 3.0), (0.1, 0.0, 3.0), (0.05, 0.08, -2.0)])
+def test_feet_friction_is_coulomb_of_their_points(twist):
+    # measured: within 0.5 % of the wrench's size (the expected side uses the mean twist
+    # over the 5 steps, a first-order estimate of what the engine integrates)
+    a, expected = _friction_acceleration("feet", np.array(twist))
+    scale = np.abs(expected).max()
+    assert np.abs(a - expected).max() < 0.01 * scale
+
+
+def test_mujoco_style_feet_get_the_friction_wrong_under_rotation():
+    # the MuJoCo construction (feet rigid in the plane) turns and translates with a torque
+    # measured 15 % below Coulomb's: Bullet clips the two friction rows separately
+    a, expected = _friction_acceleration("feet_z", np.array([0.1, 0.0, 3.0]))
+    assert abs(a[2] - expected[2]) > 0.1 * abs(expected[2])
+    assert abs(a[2] - expected[2]) < 0.3 * abs(expected[2])
+
+
+def test_default_push_agrees_with_the_analytic_model():
+    sc = _fig5(0.05)
+    traj = BulletSimulator().run(sc)
+    ref = make_backend("analytic").run(sc)
+    both = (traj.contact != "none") & (ref.contact != "none")
+    # measured 0.042 deg (36 Gauss feet; the rest is the quadrature of the support)
+    assert np.abs(traj.pose[:, 2] - ref.pose[:, 2]).max() < 0.1
+    assert np.abs(traj.u[both] - ref.u[both]).max() < 0.1
+    assert traj.meta["penetration_max_m"] < 5e-5
+    assert traj.meta["tracking_error_max_m"] < 1e-9
+
+
+def test_the_naive_box_is_far_off():
+    # one prism on the ground with pyramid friction: Bullet carries the weight on the
+    # hull's corner contacts, not over the footprint
+    sc = _fig5(0.05)
+    traj = BulletSimulator(support="box").run(sc)
+    ref = make_backend("analytic").run(sc)
+    assert np.abs(traj.pose[:, 2] - ref.pose[:, 2]).max() > 2.0
+
+
+def test_pushes_are_isolated_and_repeatable():
+    # a fresh DIRECT client per push: the same push twice gives the same numbers, and no
+    # client is left connected
+    sc = dataclasses.replace(_fig5(0.1), motion=_fig5(0.1).motion[:1])
+    sc = dataclasses.replace(sc, motion=(dataclasses.replace(sc.motion[0], duration=0.2),))
+    sim = BulletSimulator(support_points=9)
+    a, b = sim.run(sc), sim.run(sc)
+    assert np.array_equal(a.pose, b.pose) and np.array_equal(a.u, b.u, equal_nan=True)
+    assert not any(pb.isConnected(c) for c in range(16))
+
+
+def test_too_many_feet_is_a_one_line_error():
+    sc = dataclasses.replace(_fig5(0.1), motion=(dataclasses.replace(_fig5(0.1).motion[0], duration=0.02),))
+    with pytest.raises(BackendError, match="support_points"):
+        BulletSimulator(support_points=200).run(sc)
+
+
+def test_check_backend_passes():
+    report = check_backend("bullet")
+    assert "agrees loosely with the analytic model" in report.passed
+
+
+def test_recipe_names_the_construction():
+    assert "local x, y slides" in BulletSimulator().recipe()
+    assert "naive" in BulletSimulator(support="box").recipe()
+    assert "z slides only" in BulletSimulator(support="feet_z").recipe()
+
+
+def test_without_pybullet_the_backend_is_listed_unavailable_with_the_hint():
+    code = (
+        "import sys; sys.modules['pybullet'] = None\n"
+        "import pushpose\n"
+        "from pushpose.registry import list_backends\n"
+        "info = {b.name: b for b in list_backends()}\n"
+        "b = info['bullet']\n"
+        "assert not b.available, b\n"
+        "assert 'pushpose[bullet]' in b.error, b.error\n"
+        "assert info['analytic'].available\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().endswith("ok")
+
+
+def test_import_pushpose_does_not_import_pybullet():
+    code = "import sys, pushpose, pushpose.registry; print('pybullet' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "False", out.stderr
