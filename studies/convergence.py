@@ -113,6 +113,12 @@ RECIPES: dict[str, tuple[tuple[Recipe, bool], ...]] = {
         (Recipe("mujoco", "feet", True, (16, 64, 256, 1024)), True),
         (Recipe("mujoco", "spheres", False, (16, 64, 256, 1024)), True),
     ),
+    # Bullet's multibody caps the links, so at most 41 feet ("feet") and 124 ("feet_z")
+    "bullet": (
+        (Recipe("bullet", "feet", True, (9, 18, 36)), True),
+        (Recipe("bullet", "feet_z", False, (9, 36, 81)), True),
+        (Recipe("bullet", "box", False, ()), False),
+    ),
 }
 
 
@@ -442,8 +448,10 @@ def _plot(summary: pd.DataFrame, path: Path) -> None:
         ("pymunk", False): "tab:cyan",
         ("mujoco", True): "tab:red",
         ("mujoco", False): "tab:orange",
+        ("bullet", True): "tab:green",
+        ("bullet", False): "tab:olive",
     }
-    spare = iter(["tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:gray"])
+    spare = iter(["tab:purple", "tab:brown", "tab:pink", "tab:gray"])
     for (engine, recipe, default), g in summary.groupby(["engine", "recipe", "default_recipe"], sort=False):
         color = colors.pop((engine, default), None) or next(spare, "black")
         label = f"{engine} {recipe}" + ("" if default else " (naive)")

@@ -22,6 +22,8 @@ from .settings import SLIDE_RATIO
 __all__ = ["PushReadout"]
 
 Array = NDArray[np.float64]
+_NO_POINT = np.zeros(3)
+_NO_POINT.flags.writeable = False
 
 
 class PushReadout:
@@ -33,9 +35,12 @@ class PushReadout:
 
     # -- contacts ------------------------------------------------------------------------
 
-    def finger_contacts(self, forces: bool = True) -> tuple[int, Array, float, float, float]:
+    def finger_contacts(
+        self, forces: bool = True, position: bool = True
+    ) -> tuple[int, Array, float, float, float]:
         """Finger-wall contacts in ``data``: (count, mean point (3,), normal force N,
-        tangential force N, min dist).
+        tangential force N, min dist). Without ``position`` the point is zeros (the
+        per-step checks do not need it).
 
         The forces are those on the object summed over the contact's points (0 unless
         ``forces``): normal along the finger's outward normal n, tangential along z x n
@@ -62,7 +67,8 @@ class PushReadout:
             n = sign * frame[0]
             normal += float(f_wall @ n)
             tangential += float(f_wall[1] * n[0] - f_wall[0] * n[1])  # f . (z x n)
-        return len(sel), d.contact.pos[sel].mean(axis=0), normal, tangential, float(d.contact.dist[sel].min())
+        pos = d.contact.pos[sel].mean(axis=0) if position else _NO_POINT
+        return len(sel), pos, normal, tangential, float(d.contact.dist[sel].min())
 
     def feature(self, s: float, p_body: Array) -> tuple[str, str]:
         """Contact mode at boundary point ``p_body`` (parameter ``s``) and a label for events.

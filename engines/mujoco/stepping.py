@@ -115,7 +115,7 @@ class PushRun(PushReadout):
                 mujoco.mj_step(m, d)
                 steps += 1
                 # the contacts in data now describe the start of this step (time ts[k])
-                cnt, _pos, f_n, f_t, dmin = self.finger_contacts(forces=self.switch_friction)
+                cnt, _pos, f_n, f_t, dmin = self.finger_contacts(forces=self.switch_friction, position=False)
                 if self.switch_friction and f_n > 0.0:  # the friction time constant for the
                     # next step by this one's zone: on the cone sliding, inside it sticking
                     sliding = abs(f_t) >= SLIDE_RATIO * self.mu_c * f_n
