@@ -3,9 +3,10 @@
 The overhead of a backend is its wall time per push divided by (steps x raw step time of
 the same model): how much the Python glue, read-out and checks add to the engine's own
 stepping. :func:`raw_step_seconds` builds the model a push of ``scenario`` would use
-(same settings, the object in its initial pose, the finger moving at the push's initial
-speed) and times ``steps`` bare engine steps: ``mj_step`` for MuJoCo,
-``stepSimulation`` for Bullet, and for pymunk ``Space.step`` with the object's velocity
+(same settings, the object in its initial pose, settled) and times the first ``steps``
+steps of the push with nothing but the finger's drive around the engine's step:
+``mj_step`` for MuJoCo, ``stepSimulation`` for Bullet (with the finger's joint reset and
+motor, and the feet's loads), and for pymunk ``Space.step`` with the object's velocity
 callback, which solves the support friction and is part of that model's step.
 """
 
@@ -58,7 +59,7 @@ def overhead(
     traj = sim.run(scenario)
     cpu = CLOCK() - start
     n = int(traj.meta["steps"])
-    raw = raw_step_seconds(backend, scenario, steps=min(n, 300), settings=settings)
+    raw = raw_step_seconds(backend, scenario, steps=n, settings=settings)
     return {
         "wall_time_s": float(traj.meta["wall_time_s"]),
         "cpu_time_s": cpu,
@@ -92,8 +93,17 @@ def _mujoco(sc: Scenario, st: Mapping[str, Any], steps: int) -> float:
     )
     settle(pm, d, float(st["settle_time"]))
     m = pm.model
+    # the push's own states: the finger driven along its path, as in a push, so the solver
+    # meets the contacts it meets there (a model at rest solves faster)
+    from pushpose.motion import FingerMotion
+
+    h = float(m.opt.timestep)
+    p = FingerMotion.from_segments(sc.motion).position(h * np.arange(steps + 1))
+    v = np.diff(p, axis=0) / h
+    fd = pm.finger_dof
     start = CLOCK()
-    for _ in range(steps):
+    for k in range(steps):
+        d.qvel[fd : fd + 2] = v[k]
         mujoco.mj_step(m, d)
     return (CLOCK() - start) / steps
 
@@ -139,8 +149,12 @@ def _bullet(sc: Scenario, st: Mapping[str, Any], steps: int) -> float:
         run._settle(
             bm, initial_pose(finger, obj, sc.start.s0, float(finger.u_internal(sc.start.u0))), st["dt"]
         )
+        h = float(st["dt"])
+        p = run.motion.position(h * np.arange(steps + 1))
+        v = np.diff(p, axis=0) / h
         start = CLOCK()
-        for _ in range(steps):
+        for k in range(steps):
+            run._drive(bm, p[k], v[k])
             pb.stepSimulation(physicsClientId=bm.cid)
         return (CLOCK() - start) / steps
     finally:

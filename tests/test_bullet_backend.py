@@ -178,3 +178,19 @@ def test_import_pushpose_does_not_import_pybullet():
     code = "import sys, pushpose, pushpose.registry; print('pybullet' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "False", out.stderr
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "pymunk", "bullet"])
+def test_raw_step_time_is_measured_on_the_push_model(backend):
+    from pushpose.engines.timing import raw_step_seconds
+
+    sc = _fig5(0.05)
+    raw = raw_step_seconds(backend, sc, steps=20, settings={"support_points": 9})
+    assert math.isfinite(raw) and raw > 0.0
+
+
+def test_raw_step_time_names_the_backends_it_knows():
+    from pushpose.engines.timing import raw_step_seconds
+
+    with pytest.raises(ValueError, match="analytic"):
+        raw_step_seconds("analytic", _fig5(0.05), steps=1)

@@ -36,6 +36,7 @@ def test_the_wheel_ships_the_packages_and_the_bundled_scenarios(tmp_path):
         "pushpose/analytic/kernels.py",
         "pushpose/engines/mujoco/backend.py",
         "pushpose/engines/pymunk/friction.py",
+        "pushpose/engines/bullet/model.py",
         "pushpose/reports/__init__.py",
         "pushpose/studies/runner.py",
         "pushpose/example_scenario.toml",
