@@ -33,8 +33,9 @@ SETTINGS: tuple[Setting, ...] = (
         "support_points",
         36,
         "",
-        "requested number of support points (3 Gauss points per sub-triangle of a polygon; "
-        "the actual N, never more, is in meta['support_points']; at most 41 with 'feet')",
+        "requested number of support points (3 Gauss points per sub-triangle of a polygon, "
+        "at least 3 per fan triangle; the actual N is in meta['support_points']; at most 41 "
+        "with 'feet')",
         minimum=1,
     ),
     Setting(
