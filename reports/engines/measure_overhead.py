@@ -2,9 +2,15 @@
 
 Run: .venv/bin/python reports/engines/measure_overhead.py mujoco,pymunk,bullet reports/engines/overhead.json
 """
-import dataclasses, json, sys
-from pushpose.scenario import load_scenario
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
 from pushpose.engines.timing import overhead
+from pushpose.scenario import load_scenario
+
 sc = load_scenario("scenarios/figure5-triangle.toml")
 sc = dataclasses.replace(sc, start=dataclasses.replace(sc.start, s0=0.05), sweep=None)
 out = {}
@@ -14,4 +20,4 @@ for b in sys.argv[1].split(","):
     out[b] = min(rows, key=lambda r: r["overhead"])
     print(b, json.dumps(out[b]), flush=True)
 if len(sys.argv) > 2:
-    json.dump(out, open(sys.argv[2], "w"), indent=1)
+    Path(sys.argv[2]).write_text(json.dumps(out, indent=1))
