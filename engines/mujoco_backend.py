@@ -797,6 +797,13 @@ class MujocoSimulator(EngineSimulator):
         )
         return _PushRun(pm, scenario, obj, finger, settings).run()
 
+    def recipe(self) -> str:
+        """The modelling recipe of this instance's settings, e.g. "MuJoCo feet, elliptic cone"."""
+        st = self.instance_settings
+        support = {"feet": "feet", "spheres": "spheres rigid on the object (naive)"}[st["support"]]
+        walls = ", ellipses as 128-gon meshes" if st["ellipse_walls"] == "mesh" else ""
+        return f"MuJoCo {support}, {st['cone']} cone{walls}"
+
 
 class _PushRun:
     """One push on a compiled model: stepping, read-out and failure checks."""

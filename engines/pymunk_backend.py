@@ -662,6 +662,16 @@ class PymunkSimulator(EngineSimulator):
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
         return _Run(scenario, settings).run()
 
+    def recipe(self) -> str:
+        """The modelling recipe of this instance's settings, e.g. "pymunk contacts +
+        implicit support friction solved by this project"."""
+        st = self.instance_settings
+        if st["support"] == "implicit":
+            how = "" if st["coupling"] == "contact" else ", split from the contact solve"
+            return f"pymunk contacts + implicit support friction solved by this project{how}"
+        joints = {"pivots": "pivot joints", "pivot_gear": "pivot and gear joints"}[st["support"]]
+        return f"pymunk contacts + support friction from pymunk {joints} (naive)"
+
 
 class _Run:
     """One push: builds the space, steps it, reads the contact out."""

@@ -110,6 +110,7 @@ def _cmd_regress(args: argparse.Namespace) -> int:
         check_baseline,
         check_gate,
         load_metrics,
+        summary_lines,
         write_junit,
     )
     from pushpose.studies.runner import run_scenarios
@@ -128,7 +129,8 @@ def _cmd_regress(args: argparse.Namespace) -> int:
                 res = run_scenarios(files, args.backends, tmp, progress=not args.quiet, report=False)
                 tables.append(res.metrics)
     metrics = pd.concat(tables, ignore_index=True)
-    failures, gated, skipped = check_gate(metrics)
+    gate = check_gate(metrics)
+    failures = list(gate.failures)
     notes: list[str] = []
     if args.baseline and not args.update_baseline:
         more, notes = check_baseline(metrics, Path(args.baseline), args.drift)
@@ -148,8 +150,8 @@ def _cmd_regress(args: argparse.Namespace) -> int:
             Path(args.baseline), json.dumps(baseline_payload(metrics, args.drift), indent=1) + "\n"
         )
         print(f"baseline recorded: {args.baseline}")
-    n_bad = len({(f.scenario, f.sample, f.backend) for f in failures})
-    print(f"gate: {max(gated - n_bad, 0)} passed, {n_bad} failed, {skipped} skipped")
+    for line in summary_lines(gate, failures):
+        print(line)
     return 1 if failures else 0
 
 

@@ -38,7 +38,8 @@ __all__ = [
 ]
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
-TOLERANCE_KEYS = ("u_max_deg", "theta_end_deg", "position_end_m")
+#: the contract's three bounds, then the extension ``contact_mismatch`` (a fraction of rows)
+TOLERANCE_KEYS = ("u_max_deg", "theta_end_deg", "position_end_m", "contact_mismatch")
 
 
 @dataclass(frozen=True)

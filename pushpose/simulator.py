@@ -7,8 +7,10 @@ To implement a new backend:
 2. Implement ``_simulate(scenario, settings) -> Trajectory``: run one push of a validated
    :class:`~pushpose.scenario.Scenario` and return rows on the scenario's output grid
    (``t = 0, dt, 2 dt, ...`` up to the push duration), in the contract's units.
-3. Optionally override ``version()`` (the engine's version string) and
-   ``unsupported(scenario)`` (a reason string when a scenario is outside what you model).
+3. Optionally override ``version()`` (the engine's version string),
+   ``unsupported(scenario)`` (a reason string when a scenario is outside what you model) and
+   ``recipe()`` (one line naming the modelling recipe your settings give, read from
+   ``self.instance_settings``; reports print it wherever they say an engine agrees).
 4. Raise :class:`~pushpose.errors.BackendError` (with ``kind``) when the run fails; never
    return a trajectory you know to be wrong.
 5. Register the class under the entry-point group ``pushpose.backends``, run
@@ -20,6 +22,7 @@ overrides into the settings, validates them, times the run and stamps ``meta``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -121,6 +124,26 @@ class PushSimulator(ABC):
             merged[key] = known[key].coerce(value, where=f"{where}.{key}", file=file)
         return merged
 
+    @property
+    def instance_settings(self) -> dict[str, Any]:
+        """This instance's settings: the defaults with the constructor's overrides."""
+        return dict(self._overrides)
+
+    def recipe(self) -> str:
+        """One line describing the modelling recipe that ``instance_settings`` give (how
+        the contact, the support friction and the solver are modelled), for reports and
+        run metadata. The default is the backend's name."""
+        return self.name
+
+    def recipe_for(self, scenario: Scenario) -> str:
+        """:meth:`recipe` under ``scenario``'s ``[backends.NAME]`` overrides."""
+        return self._with_settings(self.settings_for(scenario)).recipe()
+
+    def _with_settings(self, settings: Mapping[str, Any]) -> PushSimulator:
+        clone = copy.copy(self)
+        clone._overrides = dict(settings)
+        return clone
+
     def settings_for(self, scenario: Scenario) -> dict[str, Any]:
         """Effective settings for ``scenario``: defaults, constructor overrides, scenario table."""
         table = scenario.backends.get(self.name, {})
@@ -153,6 +176,7 @@ class PushSimulator(ABC):
             raise BackendError(f"backend '{self.name}' returned {type(traj).__name__}, not a Trajectory")
         meta = {
             "backend_version": self.version(),
+            "recipe": self._with_settings(settings).recipe(),
             "settings": settings,
             "wall_time_s": wall,
             **dict(traj.meta),

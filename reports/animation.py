@@ -10,7 +10,7 @@ import numpy as np
 from pushpose.reports.base import Section
 from pushpose.reports.data import REFERENCE, ReportData
 from pushpose.reports.drawing import drawn_at, push_shapes
-from pushpose.reports.html import esc, figure_html
+from pushpose.reports.html import render
 
 __all__ = ["AnimationSection"]
 
@@ -63,7 +63,7 @@ class AnimationSection(Section):
 
     def render(self, c: Mapping[str, Any]) -> str:
         if c["label"] is None:
-            return '<p class="muted">No trajectories to animate.</p>'
+            return render("animation.html.j2", figure=None)
         from pushpose.reports.figures import backend_styles, figure, gif_data_uri
 
         styles = backend_styles(c["backends"])
@@ -122,8 +122,4 @@ class AnimationSection(Section):
             return []
 
         uri = gif_data_uri(fig, update, frames=len(times), fps=self.fps, dpi=self.dpi)
-        cap = (
-            f"{esc(c['label'])}: {len(times)} frames over the push, every backend overlaid "
-            "(object outline and finger). A push that ended earlier holds its last pose."
-        )
-        return figure_html(uri, f"animation of {c['label']}", cap, cls="anim")
+        return render("animation.html.j2", figure={"uri": uri, "label": c["label"], "frames": len(times)})

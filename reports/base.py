@@ -8,7 +8,6 @@ report (or none) in place, never a partial one.
 
 from __future__ import annotations
 
-import html as _html
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -17,7 +16,7 @@ from typing import Any
 
 from pushpose.atomic import atomic_write_text
 from pushpose.reports.data import ReportData
-from pushpose.reports.html import esc, page
+from pushpose.reports.html import page, render
 
 __all__ = ["RenderedReport", "RenderedSection", "ReportBuilder", "Section"]
 
@@ -33,8 +32,10 @@ class Section:
        section shows, computed from the :class:`ReportData`. No matplotlib, no HTML here, so
        the context can be tested on its own.
     3. Implement :meth:`render` ``(context) -> str``: the section's body as HTML (without the
-       heading). Draw figures with :mod:`pushpose.reports.figures` and embed them as data
-       URIs; escape text with :func:`pushpose.reports.html.esc`.
+       heading), from a jinja2 template: :func:`pushpose.reports.html.render` renders one of
+       the package's ``templates/`` with autoescape on (add yours there, or pass any HTML
+       you escaped yourself). Draw figures with :mod:`pushpose.reports.figures` and embed
+       them as data URIs.
     4. Optionally implement :meth:`markdown` ``(context) -> str``, the section's part of
        ``summary.md`` (empty: none).
     5. Add an instance to :data:`pushpose.reports.DEFAULT_SECTIONS`, or pass your list to
@@ -79,7 +80,14 @@ class RenderedSection:
     seconds: float
 
     def to_html(self) -> str:
-        return f'<section id="{esc(self.id)}"><h2>{esc(self.title)}</h2>{self.html}</section>'
+        """The section as HTML: its heading and its body."""
+        return render("section.html.j2", s=self, body=_markup(self.html))
+
+
+def _markup(html: str):
+    from markupsafe import Markup
+
+    return Markup(html)
 
 
 @dataclass(frozen=True)
@@ -115,8 +123,7 @@ class ReportBuilder:
         if prov.get("finished") or prov.get("started"):
             bits.append(f"run {prov.get('started', '?')} – {prov.get('finished', '?')}")
         bits.append(f"report built in {total:.1f} s")
-        body = "".join(p.to_html() for p in parts)
-        document = page(title, _html.escape(" · ".join(bits)), [(p.id, p.title) for p in parts], body)
+        document = page(title, " · ".join(bits), [(p.id, p.title) for p in parts], parts)
         md = [f"# {title}", ""]
         if prov.get("command"):
             md += [f"Command: `{prov['command']}`", ""]

@@ -59,12 +59,14 @@ METRIC_COLUMNS: dict[str, Any] = {
     "u_rms_deg": np.nan,
     "theta_end_deg": np.nan,
     "position_end_m": np.nan,
+    "contact_mismatch_fraction": np.nan,
     "sensitivity_deg_per_mm": np.nan,
     "sensitive": False,
     "within_tolerance": False,
     "tolerance_u_max_deg": np.nan,
     "tolerance_theta_end_deg": np.nan,
     "tolerance_position_end_m": np.nan,
+    "tolerance_contact_mismatch": np.nan,
     "penetration_max_m": np.nan,
     "tracking_error_max_m": np.nan,
     "wall_time_s": np.nan,
@@ -72,6 +74,7 @@ METRIC_COLUMNS: dict[str, Any] = {
     "analytic_events": "",
     "include_sensitive": False,
     "events_change": False,
+    "recipe": "",
 }
 TRAJECTORY_COLUMNS: dict[str, Any] = {
     "scenario": None,
@@ -97,9 +100,10 @@ STRING_COLUMNS = (
     "events",
     "analytic_events",
     "contact",
+    "recipe",
 )
 BOOL_COLUMNS = ("sensitive", "within_tolerance", "include_sensitive", "events_change")
-QUIET_COLUMNS = ("include_sensitive", "events_change")  # optional extras: no warning
+QUIET_COLUMNS = ("include_sensitive", "events_change", "recipe")  # optional extras: no warning
 
 
 def _normalise(df: pd.DataFrame | None, columns: Mapping[str, Any], what: str) -> pd.DataFrame:
@@ -130,8 +134,11 @@ def _normalise(df: pd.DataFrame | None, columns: Mapping[str, Any], what: str) -
     if len(df):
         df["sample"] = df["sample"].astype(int)
     if "sensitive" in columns and "include_sensitive" in columns:
-        # held to the tolerances: not sensitive, or the scenario gates sensitive ones too
-        df["gated"] = ~df["sensitive"] | df["include_sensitive"]
+        # held to the gate as `pushpose regress` holds it: a failed push always, one that
+        # ran unless it is sensitive and its scenario does not gate sensitive samples
+        from pushpose.studies.regress import exempt_mask
+
+        df["gated"] = ~exempt_mask(df).to_numpy(bool) if len(df) else pd.Series(dtype=bool)
     return df
 
 
@@ -303,6 +310,17 @@ class ReportData:
     def backends(self) -> list[str]:
         """The reference first, then the engines."""
         return [REFERENCE, *self.engines]
+
+    @cached_property
+    def recipes(self) -> dict[str, str]:
+        """Engine -> the modelling recipe its pushes used (``metrics.recipe``; else the run's
+        ``provenance["recipes"]``; else the engine's name). Several are joined by "; "."""
+        known = self.provenance.get("recipes", {}) or {}
+        out = {}
+        for b in self.engines:
+            names = [r for r in dict.fromkeys(self.metrics.loc[self.metrics["backend"] == b, "recipe"]) if r]
+            out[b] = "; ".join(names) or str(known.get(b, b))
+        return out
 
     # -- lookups ----------------------------------------------------------------------
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from pushpose.reports.base import Section
 from pushpose.reports.data import ReportData
-from pushpose.reports.html import esc, figure_html, fmt
+from pushpose.reports.html import fmt, render
 
 __all__ = ["SensitivitySection"]
 
@@ -55,7 +55,7 @@ class SensitivitySection(Section):
 
     def render(self, c: Mapping[str, Any]) -> str:
         if not c["plots"]:
-            return '<p class="muted">No engine metrics.</p>'
+            return render("sensitivity.html.j2", figures=[])
         from pushpose.reports.figures import backend_styles, figure, png_data_uri
 
         styles = backend_styles(c["backends"])
@@ -95,7 +95,7 @@ class SensitivitySection(Section):
                 for tol in s["tol"]:
                     ax.axhline(tol, color=st.color, ls="--", lw=1.1, label=f"{b} tolerance {fmt(tol)}°")
                 if s["failed"]:
-                    notes.append(f"{s['failed']} failed {esc(b)} push(es) not shown")
+                    notes.append(f"{s['failed']} failed {b} push(es) not shown")
             if math.isfinite(thr) and thr > 0:
                 ax.axvline(thr, color="0.3", ls=":", lw=1.3, label=f"sensitivity threshold {fmt(thr)} deg/mm")
             ax.set_xscale("log")
@@ -105,10 +105,5 @@ class SensitivitySection(Section):
             ax.set_title(f"{p['scenario']}: engine error against sensitivity")
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7.5)
             uri = png_data_uri(fig)
-            cap = (
-                "Each marker is one sample of one engine; hollow markers are sensitive "
-                "samples (not gated unless the scenario includes them). Values at or "
-                "below the axis floor are zero. " + "; ".join(notes) + ("." if notes else "")
-            )
-            out.append(figure_html(uri, f"{p['scenario']} error against sensitivity", cap))
-        return "".join(out)
+            out.append({"uri": uri, "scenario": p["scenario"], "notes": notes})
+        return render("sensitivity.html.j2", figures=out)

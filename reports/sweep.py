@@ -16,7 +16,7 @@ import numpy as np
 
 from pushpose.reports.base import Section
 from pushpose.reports.data import REFERENCE, ReportData, value_axis
-from pushpose.reports.html import esc, figure_html
+from pushpose.reports.html import render
 
 __all__ = ["SweepSection"]
 
@@ -107,7 +107,7 @@ class SweepSection(Section):
 
     def render(self, c: Mapping[str, Any]) -> str:
         if not c["plots"]:
-            return '<p class="muted">No scenario has a sweep.</p>'
+            return render("sweep.html.j2", figures=[])
         from matplotlib.lines import Line2D
         from matplotlib.patches import Patch
 
@@ -176,17 +176,13 @@ class SweepSection(Section):
             if math.isfinite(p["perimeter"]):
                 ax2.set_xlim(0, p["perimeter"])
             uri = png_data_uri(fig)
-            vert = ", dotted lines the polygon's vertices" if p["vertices"] else ""
-            cap = (
-                f"Analytic final contact (line) and each engine's (markers) for every sample "
-                f"of <b>{esc(p['scenario'])}</b>; grey bands mark the {p['n_sensitive']} "
-                f"sensitive samples (not gated unless the scenario sets "
-                f"tolerance.include_sensitive){vert}. Below: each engine's largest |Δu| over the push "
-                "(log scale), dashed its tolerance; crosses along the top are failed "
-                "pushes. A push that lost contact shows its last contact."
-            )
             out.append(
-                f"<h3>{esc(p['scenario'])}: final contact on the finger against {esc(p['parameter'])}</h3>"
+                {
+                    "uri": uri,
+                    "scenario": p["scenario"],
+                    "parameter": p["parameter"],
+                    "n_sensitive": p["n_sensitive"],
+                    "vertices": bool(p["vertices"]),
+                }
             )
-            out.append(figure_html(uri, f"final contact against {p['parameter']}", cap))
-        return "".join(out)
+        return render("sweep.html.j2", figures=out)

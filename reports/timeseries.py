@@ -15,7 +15,7 @@ import numpy as np
 
 from pushpose.reports.base import Section
 from pushpose.reports.data import REFERENCE, ReportData, parse_events
-from pushpose.reports.html import esc, figure_html, fmt
+from pushpose.reports.html import fmt, render
 
 __all__ = ["TimeSeriesSection"]
 
@@ -73,7 +73,7 @@ class TimeSeriesSection(Section):
 
     def render(self, c: Mapping[str, Any]) -> str:
         if not c["items"]:
-            return '<p class="muted">No trajectories to show.</p>'
+            return render("timeseries.html.j2", figures=[])
         from pushpose.reports.figures import backend_styles, figure, png_data_uri
 
         styles = backend_styles(c["backends"])
@@ -153,19 +153,14 @@ class TimeSeriesSection(Section):
                 ax_du.legend(loc="upper left")
             fig.suptitle(it["label"], fontsize=10)
             uri = png_data_uri(fig)
-            notes = []
-            for b, (s, err) in it["status"].items():
-                if s != "ok":
-                    notes.append(f"{esc(b)} failed: <code>{esc(err)}</code>")
-            umax = ", ".join(
-                f"{esc(b)} {fmt(t['u_max'])}°" if math.isfinite(t["u_max"]) else f"{esc(b)} –"
-                for b, t in it["tol"].items()
+            out.append(
+                {
+                    "uri": uri,
+                    "label": it["label"],
+                    "u_max": [(b, t["u_max"]) for b, t in it["tol"].items()],
+                    "failed": [(b, err) for b, (s, err) in it["status"].items() if s != "ok"],
+                    "sensitive": it["sensitive"],
+                    "gated": it["gated"],
+                }
             )
-            cap = (f"u_max: {umax}. " if umax else "") + " ".join(notes)
-            if it["sensitive"]:
-                cap += (
-                    " This sample is sensitive: small differences in the start change the "
-                    "final contact a lot" + ("." if it["gated"] else ", so it is not gated.")
-                )
-            out.append(figure_html(uri, it["label"], cap))
-        return "".join(out)
+        return render("timeseries.html.j2", figures=out)

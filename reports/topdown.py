@@ -11,7 +11,7 @@ import numpy as np
 from pushpose.reports.base import Section
 from pushpose.reports.data import REFERENCE, ReportData
 from pushpose.reports.drawing import drawn_at, push_shapes
-from pushpose.reports.html import esc, figure_html
+from pushpose.reports.html import render
 
 __all__ = ["TopDownSection"]
 
@@ -57,7 +57,7 @@ class TopDownSection(Section):
 
     def render(self, c: Mapping[str, Any]) -> str:
         if not c["groups"]:
-            return '<p class="muted">No trajectories to draw.</p>'
+            return render("topdown.html.j2", figures=[])
         from pushpose.reports.figures import backend_styles, figure, png_data_uri
 
         styles = backend_styles(c["backends"])
@@ -97,14 +97,8 @@ class TopDownSection(Section):
                 frameon=False,
             )
             uri = png_data_uri(fig)
-            cap = (
-                f"<b>{esc(name)}</b>: each row one sample, each column an instant of the "
-                "push; the object (the analytic one shaded) and the finger of every backend, "
-                "the finger's path (thin) and the centroid's path so far (dotted). "
-                "The bar in the first column gives the scale."
-            )
-            out.append(figure_html(uri, f"{name} pushes from above", cap))
-        return "".join(out)
+            out.append({"uri": uri, "scenario": name})
+        return render("topdown.html.j2", figures=out)
 
     @staticmethod
     def _panel(ax, it: Mapping[str, Any], i: int, styles) -> None:

@@ -17,15 +17,33 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "SENSITIVITY_STEP_M",
     "SENSITIVITY_THRESHOLD_DEG_PER_MM",
+    "TOLERANCE_METRIC",
     "Sensitivity",
     "agreement",
+    "angle_gap_deg",
     "final_contact",
     "sensitivity",
     "tolerance_for",
 ]
 
-#: Bounds used when a scenario's [tolerance] table does not give them.
-DEFAULT_TOLERANCE = {"u_max_deg": 1.0, "theta_end_deg": 1.0, "position_end_m": 0.002}
+#: Bounds used when a scenario's [tolerance] table does not give them. ``contact_mismatch``
+#: bounds :func:`agreement`'s ``contact_mismatch_fraction``: 0.02 is two output rows of a
+#: 101-row push, which lets an engine lose (or keep) contact one row before or after the
+#: analytic model does, and no more.
+DEFAULT_TOLERANCE = {
+    "u_max_deg": 1.0,
+    "theta_end_deg": 1.0,
+    "position_end_m": 0.002,
+    "contact_mismatch": 0.02,
+}
+
+#: metrics.csv column each tolerance bounds (``tolerance_KEY`` holds the bound).
+TOLERANCE_METRIC = {
+    "u_max_deg": "u_max_deg",
+    "theta_end_deg": "theta_end_deg",
+    "position_end_m": "position_end_m",
+    "contact_mismatch": "contact_mismatch_fraction",
+}
 
 #: A sample is ``sensitive`` when its final contact moves by more than this per mm of s0:
 #: an engine whose effective initial contact is off by 0.1 mm (about the penetration and
@@ -54,6 +72,11 @@ def final_contact(traj: pd.DataFrame) -> float:
     return float(u.iloc[-1]) if len(u) else math.nan
 
 
+def angle_gap_deg(a: float, b: float) -> float:
+    """|a - b| for angles in degrees, modulo one turn: in [0, 180]."""
+    return float(abs((a - b + 180.0) % 360.0 - 180.0))
+
+
 def _aligned(ref: pd.DataFrame, eng: pd.DataFrame) -> pd.DataFrame:
     a = ref.assign(tk=np.round(ref["t"].to_numpy() * 1e6).astype(np.int64))
     b = eng.assign(tk=np.round(eng["t"].to_numpy() * 1e6).astype(np.int64))
@@ -63,20 +86,30 @@ def _aligned(ref: pd.DataFrame, eng: pd.DataFrame) -> pd.DataFrame:
 def agreement(ref: pd.DataFrame, eng: pd.DataFrame) -> dict[str, float]:
     """Compare an engine trajectory with the analytic one (contract CSV columns).
 
-    ``u_max_deg``/``u_rms_deg`` over the rows where both are in contact; ``theta_end_deg``
-    and ``position_end_m`` at the last common row. Units: deg (m for a line finger's u), m.
+    On the rows both trajectories have (same ``t`` to 1 us): ``u_max_deg``/``u_rms_deg``
+    over the rows where both are in contact; ``contact_mismatch_fraction``, the fraction of
+    rows where exactly one of the two is in contact (0 to 1; u is not compared there, so
+    this is what catches an engine that drops or keeps the object when the model does
+    not); ``theta_end_deg`` (|dtheta| modulo 360 deg) and ``position_end_m`` at the last
+    common row. Units: deg (m for a line finger's u), m. All NaN with no common row.
     """
     m = _aligned(ref, eng)
     if m.empty:
-        return {k: math.nan for k in ("u_max_deg", "u_rms_deg", "theta_end_deg", "position_end_m")}
-    both = (m["contact_a"] != "none") & (m["contact_e"] != "none")
+        return dict.fromkeys(
+            ("u_max_deg", "u_rms_deg", "theta_end_deg", "position_end_m", "contact_mismatch_fraction"),
+            math.nan,
+        )
+    in_a = (m["contact_a"] != "none").to_numpy()
+    in_e = (m["contact_e"] != "none").to_numpy()
+    both = in_a & in_e
     du = np.abs(m.loc[both, "u_e"].to_numpy() - m.loc[both, "u_a"].to_numpy())
     last = m.iloc[-1]
     return {
         "u_max_deg": float(du.max()) if du.size else math.nan,
         "u_rms_deg": float(np.sqrt(np.mean(du**2))) if du.size else math.nan,
-        "theta_end_deg": float(abs(last["theta_e"] - last["theta_a"])),
+        "theta_end_deg": angle_gap_deg(float(last["theta_e"]), float(last["theta_a"])),
         "position_end_m": float(math.hypot(last["x_e"] - last["x_a"], last["y_e"] - last["y_a"])),
+        "contact_mismatch_fraction": float(np.mean(in_a != in_e)),
     }
 
 

@@ -1,18 +1,29 @@
 """``pushpose regress``: the agreement gate and the metric baseline.
 
-A sample fails the gate when its run failed or any metric exceeds its bound. Samples
-flagged ``sensitive`` are reported but kept out of the gate unless their scenario sets
-``tolerance.include_sensitive = true``. Against a stored baseline, a metric fails when it
-grows beyond ``old * (1 + drift) + floor`` (floors: 0.02 deg for angles, 20 um for
-positions), so noise-level changes of tiny errors do not trip the gate.
+Every sample is checked for ``status`` first: a push that failed (on the engine, or the
+analytic reference it is compared with) fails the gate whatever else is true of it; a crash
+is never a skip. A sample that ran is then held to its bounds (``u_max_deg``,
+``theta_end_deg``, ``position_end_m`` and ``contact_mismatch_fraction``), unless it is
+*exempt*: flagged ``sensitive`` (its analytic outcome moves faster with s0 than the engines'
+start can be trusted, see :mod:`pushpose.studies.compare`) in a scenario that does not set
+``tolerance.include_sensitive = true``. Exempt samples still have their agreement reported
+(one ``EXEMPT`` line each, saying why and whether they agree), and the headline gives every
+metric's worst over all samples that ran beside its worst over the gated ones.
+
+Against a stored baseline, a metric fails when it grows beyond ``old * (1 + drift) + floor``
+(floors: 0.02 deg for angles, 20 um for positions, 0.01 for the contact mismatch, about one
+output row in a hundred), so noise-level changes of tiny errors do not trip the gate.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
 import pandas as pd
@@ -20,10 +31,36 @@ import pandas as pd
 from pushpose.atomic import atomic_write_text
 from pushpose.errors import ScenarioError
 
-__all__ = ["BASELINE_FLOORS", "Failure", "check_baseline", "check_gate", "load_metrics", "write_junit"]
+__all__ = [
+    "BASELINE_FLOORS",
+    "EXEMPT_KINDS",
+    "GATED",
+    "Exempt",
+    "Failure",
+    "GateResult",
+    "check_baseline",
+    "check_gate",
+    "exempt_mask",
+    "exempt_reason",
+    "load_metrics",
+    "summary_lines",
+    "write_junit",
+]
 
-GATED = ("u_max_deg", "theta_end_deg", "position_end_m")
-BASELINE_FLOORS = {"u_max_deg": 0.02, "theta_end_deg": 0.02, "position_end_m": 2e-5}
+#: Gated metric -> the metrics.csv column holding its bound.
+GATED = {
+    "u_max_deg": "tolerance_u_max_deg",
+    "theta_end_deg": "tolerance_theta_end_deg",
+    "position_end_m": "tolerance_position_end_m",
+    "contact_mismatch_fraction": "tolerance_contact_mismatch",
+}
+BASELINE_FLOORS = {
+    "u_max_deg": 0.02,
+    "theta_end_deg": 0.02,
+    "position_end_m": 2e-5,
+    "contact_mismatch_fraction": 0.01,
+}
+_REQUIRED = ("scenario", "sample", "backend", "status", "sensitive", *GATED, *GATED.values())
 
 
 @dataclass(frozen=True)
@@ -44,41 +81,206 @@ class Failure:
 
 
 def load_metrics(path: Path) -> pd.DataFrame:
-    """metrics.csv of a finished run folder (or the file itself)."""
+    """metrics.csv of a finished run folder (or the file itself), with the gated columns."""
     f = path / "metrics.csv" if path.is_dir() else path
     if not f.exists():
         raise ScenarioError(
             "no metrics.csv here: give scenario files or a finished run folder", file=str(path)
         )
     try:
-        return pd.read_csv(f, keep_default_na=True)
+        df = pd.read_csv(f, keep_default_na=True)
     except Exception as exc:
         raise ScenarioError(f"unreadable metrics: {exc}", file=str(f)) from None
+    missing = [c for c in _REQUIRED if c not in df.columns]
+    if missing:
+        raise ScenarioError(
+            f"metrics lack the column(s) {', '.join(missing)} (an older pushpose made them: rerun)",
+            file=str(f),
+        )
+    return df
 
 
 def _key(row) -> str:
     return f"{row['scenario']}/{int(row['sample'])}/{row['backend']}"
 
 
-def check_gate(metrics: pd.DataFrame) -> tuple[list[Failure], int, int]:
-    """(failures, gated sample count, sensitive samples skipped)."""
+def _where(row) -> str:
+    return f"{row['scenario']}[{int(row['sample'])}] {row['backend']}"
+
+
+def _flag(row: Mapping[str, Any], name: str) -> bool:
+    v = row.get(name, False)
+    return bool(v) if isinstance(v, bool | int) or (isinstance(v, float) and not math.isnan(v)) else False
+
+
+def exempt_mask(metrics: pd.DataFrame) -> pd.Series:
+    """Rows kept out of the gate: ran (status ok), sensitive, scenario not including them."""
+    if not len(metrics):
+        return pd.Series([], dtype=bool)
+    sens = metrics["sensitive"].fillna(False).astype(bool)
+    inc = (
+        metrics["include_sensitive"].fillna(False).astype(bool)
+        if "include_sensitive" in metrics.columns
+        else pd.Series(False, index=metrics.index)
+    )
+    return (metrics["status"] == "ok") & sens & ~inc
+
+
+def exempt_reason(row: Mapping[str, Any]) -> tuple[str, str]:
+    """Why a sensitive sample is exempt: (kind, words), kind one of the keys of
+    :data:`EXEMPT_KINDS`."""
+    from pushpose.studies.compare import SENSITIVITY_STEP_M, SENSITIVITY_THRESHOLD_DEG_PER_MM
+
+    step_mm = SENSITIVITY_STEP_M * 1e3
+    value = row.get("sensitivity_deg_per_mm", math.nan)
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        value = math.nan
+    if math.isinf(value):
+        return "neighbour", f"an analytic push {step_mm:g} mm away in s0 failed"
+    if _flag(row, "events_change"):
+        return "events", f"the contact events change within ±{step_mm:g} mm of s0"
+    if math.isfinite(value):
+        limit = SENSITIVITY_THRESHOLD_DEG_PER_MM
+        return "fast", f"final contact moves {value:.3g} deg/mm with s0 (threshold {limit:g})"
+    return "flagged", "flagged sensitive"
+
+
+#: Exemption kinds, as the headline counts them.
+EXEMPT_KINDS = {
+    "events": "contact events change within the s0 step",
+    "fast": "final contact moves faster than the threshold",
+    "neighbour": "a neighbouring analytic push failed",
+    "flagged": "flagged sensitive",
+}
+
+
+def _violations(row) -> list[tuple[str, float, float]]:
+    out = []
+    for m, tol_col in GATED.items():
+        value, bound = float(row[m]), float(row[tol_col])
+        if not (value <= bound):  # NaN fails too
+            out.append((m, value, bound))
+    return out
+
+
+@dataclass(frozen=True)
+class Worst:
+    """A metric's largest value over a set of samples that ran, and where."""
+
+    value: float
+    where: str
+    exempt: bool
+
+    def text(self) -> str:
+        if not math.isfinite(self.value):
+            return "–"
+        return f"{self.value:.4g} ({self.where}{', exempt' if self.exempt else ''})"
+
+
+@dataclass(frozen=True)
+class Exempt:
+    """A sample kept out of the gate: where, why (kind and words), the bounds it exceeds
+    as (metric, value, bound)."""
+
+    where: str
+    kind: str
+    reason: str
+    violations: list[tuple[str, float, float]]
+
+
+@dataclass
+class GateResult:
+    """What :func:`check_gate` found.
+
+    ``gated``: samples held to the gate (every failed push, every sample that ran and is not
+    exempt); ``exempt``: every exempt sample; ``worst_all`` / ``worst_gated``: per gated metric
+    the worst over every sample that ran and over the gated ones that ran.
+    """
+
+    failures: list[Failure]
+    gated: int
+    exempt: list[Exempt]
+    worst_all: dict[str, Worst] = field(default_factory=dict)
+    worst_gated: dict[str, Worst] = field(default_factory=dict)
+    total: int = 0
+
+
+def _worst(rows: pd.DataFrame, metric: str, exempt: pd.Series) -> Worst:
+    v = rows[metric].astype(float)
+    v = v[v.notna()]
+    if not len(v):
+        return Worst(math.nan, "", False)
+    i = v.idxmax()
+    return Worst(float(v[i]), _where(rows.loc[i]), bool(exempt[i]))
+
+
+def check_gate(metrics: pd.DataFrame) -> GateResult:
+    """Check every sample: status first, then (unless exempt) its bounds."""
     failures: list[Failure] = []
-    gated = skipped = 0
-    for _, row in metrics.iterrows():
-        if bool(row["sensitive"]) and not bool(row.get("include_sensitive", False)):
-            skipped += 1
-            continue
-        gated += 1
+    exempt_rows = exempt_mask(metrics)
+    exempt: list[Exempt] = []
+    gated = 0
+    for i, row in metrics.iterrows():
         if row["status"] != "ok":
-            err = str(row.get("error", "")).splitlines()[0] if isinstance(row.get("error"), str) else "failed"
+            gated += 1
+            err = row.get("error")
+            err = str(err).splitlines()[0] if isinstance(err, str) and err.strip() else "failed"
             failures.append(Failure(row["scenario"], int(row["sample"]), row["backend"], "status", err, "ok"))
             continue
-        for m in GATED:
-            value = float(row[m])
-            bound = float(row[f"tolerance_{m}"])
-            if not (value <= bound):  # NaN fails too
-                failures.append(Failure(row["scenario"], int(row["sample"]), row["backend"], m, value, bound))
-    return failures, gated, skipped
+        if exempt_rows[i]:
+            exempt.append(Exempt(_where(row), *exempt_reason(row), _violations(row)))
+            continue
+        gated += 1
+        for m, value, bound in _violations(row):
+            failures.append(Failure(row["scenario"], int(row["sample"]), row["backend"], m, value, bound))
+    ran = metrics[metrics["status"] == "ok"] if len(metrics) else metrics
+    in_gate = ran[~exempt_rows[ran.index]] if len(ran) else ran
+    result = GateResult(failures, gated, exempt, total=len(metrics))
+    for m in GATED:
+        result.worst_all[m] = _worst(ran, m, exempt_rows)
+        result.worst_gated[m] = _worst(in_gate, m, exempt_rows)
+    return result
+
+
+def summary_lines(result: GateResult, failures: list[Failure]) -> list[str]:
+    """The regress headline; its last line is ``gate: N passed, N failed, N skipped``.
+
+    ``failures`` are all failures (the gate's and the baseline's). Passed: gated samples
+    without a failure; skipped: exempt samples without one (they ran; see the EXEMPT lines).
+    """
+    lines = []
+    for e in result.exempt:
+        verdict = (
+            "outside tolerance: " + "; ".join(f"{m} = {v:.6g} (bound {b:.6g})" for m, v, b in e.violations)
+            if e.violations
+            else "within tolerance"
+        )
+        lines.append(f"EXEMPT {e.where}: sensitive, {e.reason}; {verdict}")
+    for m in GATED:
+        lines.append(
+            f"worst {m}: {result.worst_gated[m].text()} over the gated samples; "
+            f"{result.worst_all[m].text()} over all that ran"
+        )
+    n = len(result.exempt)
+    if n:
+        why = Counter(e.kind for e in result.exempt)
+        parts = [f"{c}: {EXEMPT_KINDS[k]}" for k, c in why.items()]
+        outside = sum(1 for e in result.exempt if e.violations)
+        lines.append(
+            f"exempt: {n} of {result.total} samples are sensitive and ran ({'; '.join(parts)}); "
+            f"{outside} of them outside tolerance"
+        )
+    else:
+        lines.append(f"exempt: none of {result.total} samples")
+    bad_keys = {(f.scenario, f.sample, f.backend) for f in failures}
+    exempt_keys = {e.where for e in result.exempt}
+    n_bad = len(bad_keys)
+    n_bad_exempt = len({f"{s}[{i}] {b}" for s, i, b in bad_keys} & exempt_keys)
+    passed = result.gated - (n_bad - n_bad_exempt)
+    lines.append(f"gate: {passed} passed, {n_bad} failed, {n - n_bad_exempt} skipped")
+    return lines
 
 
 def baseline_payload(metrics: pd.DataFrame, drift: float) -> dict:
@@ -86,11 +288,15 @@ def baseline_payload(metrics: pd.DataFrame, drift: float) -> dict:
     for _, row in metrics.iterrows():
         if row["status"] == "ok":
             entries[_key(row)] = {m: float(row[m]) for m in GATED}
-    return {"format": 1, "drift": drift, "floors": BASELINE_FLOORS, "metrics": entries}
+    return {"format": 2, "drift": drift, "floors": BASELINE_FLOORS, "metrics": entries}
 
 
 def check_baseline(metrics: pd.DataFrame, baseline: Path, drift: float) -> tuple[list[Failure], list[str]]:
-    """Metrics that grew beyond the baseline's allowance; notes for large improvements."""
+    """Metrics that grew beyond the baseline's allowance; notes for large improvements.
+
+    A metric the baseline does not hold (recorded before the metric existed) is not
+    compared; a sample it does not hold is new and is not compared either.
+    """
     try:
         stored = json.loads(baseline.read_text())
         entries = stored["metrics"]
@@ -106,6 +312,8 @@ def check_baseline(metrics: pd.DataFrame, baseline: Path, drift: float) -> tuple
         if old is None or row["status"] != "ok":
             continue
         for m in GATED:
+            if m not in old:
+                continue
             new, ref = float(row[m]), float(old[m])
             allowed = ref * (1 + drift) + BASELINE_FLOORS[m]
             if not (new <= allowed):
@@ -120,21 +328,26 @@ def check_baseline(metrics: pd.DataFrame, baseline: Path, drift: float) -> tuple
 
 
 def write_junit(path: Path, metrics: pd.DataFrame, failures: list[Failure]) -> None:
-    """JUnit XML: one test case per sample and engine backend."""
+    """JUnit XML: one test case per sample and engine backend; exempt samples are skipped
+    with their reason and agreement, failed pushes are failures."""
     by_key: dict[str, list[Failure]] = {}
     for f in failures:
         by_key.setdefault(f"{f.scenario}/{f.sample}/{f.backend}", []).append(f)
+    exempt_rows = exempt_mask(metrics)
     cases = []
     n_skip = 0
-    for _, row in metrics.iterrows():
+    for i, row in metrics.iterrows():
         key = _key(row)
         name = quoteattr(f"{row['scenario']}[{int(row['sample'])}] {row['backend']}")
         body = ""
         if key in by_key:
             msg = "; ".join(f.line() for f in by_key[key])
             body = f"<failure message={quoteattr(msg)}>{escape(msg)}</failure>"
-        elif bool(row["sensitive"]) and not bool(row.get("include_sensitive", False)):
-            body = '<skipped message="sensitive sample, kept out of the gate"/>'
+        elif exempt_rows[i]:
+            bad = _violations(row)
+            agrees = "outside tolerance" if bad else "within tolerance"
+            msg = f"exempt, sensitive: {exempt_reason(row)[1]}; {agrees}"
+            body = f"<skipped message={quoteattr(msg)}/>"
             n_skip += 1
         cases.append(f'  <testcase classname="pushpose.studies.regress" name={name}>{body}</testcase>')
     n_fail = len(by_key)

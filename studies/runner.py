@@ -51,7 +51,9 @@ METRIC_COLUMNS = [
     "error",
     "parameter",
     "value",
+    "recipe",
     "u_rms_deg",
+    "contact_mismatch_fraction",
     "u_end_deg",
     "analytic_u_end_deg",
     "sensitivity_deg_per_mm",
@@ -59,6 +61,7 @@ METRIC_COLUMNS = [
     "tolerance_u_max_deg",
     "tolerance_theta_end_deg",
     "tolerance_position_end_m",
+    "tolerance_contact_mismatch",
     "include_sensitive",
     "penetration_max_m",
     "tracking_error_max_m",
@@ -203,16 +206,19 @@ def _provenance(
             data = Path(sc.source).read_bytes()
             files[sc.name] = {"path": sc.source, "sha256": hashlib.sha256(data).hexdigest()}
     settings = {b: get_backend(b).setting_defaults() for b in backends}
+    recipes = {b: get_backend(b)().recipe() for b in backends}
     for sc in scenarios:
         for b, over in sc.backends.items():
             if b in settings:
                 settings[f"{b} ({sc.name})"] = {**settings[b], **over}
+                recipes[f"{b} ({sc.name})"] = get_backend(b)().recipe_for(sc)
     return {
         "command": command,
         "started": started,
         "finished": datetime.now(UTC).isoformat(timespec="seconds"),
         "packages": pkgs,
         "backend_settings": settings,
+        "recipes": recipes,
         "scenario_files": files,
         "machine": {
             "platform": platform.platform(),
@@ -299,10 +305,29 @@ def run_scenarios(
     return RunResult(out, samples, metrics, computed=len(todo), reused=reused, skipped=skipped)
 
 
+def _recipe(backend: str, sample: Scenario, memo: dict[tuple[str, str], str]) -> str:
+    """The backend's :meth:`~pushpose.simulator.PushSimulator.recipe` under the sample's
+    ``[backends.NAME]`` settings (computed here, so a failed push or an older cache has it)."""
+    from pushpose.registry import make_backend
+
+    key = (backend, repr(sorted(sample.backends.get(backend, {}).items())))
+    if key not in memo:
+        memo[key] = make_backend(backend).recipe_for(sample)
+    return memo[key]
+
+
 def _tabulate(scenarios, backends, jobs, results, progress):
     from tqdm import tqdm
 
-    from pushpose.studies.compare import agreement, final_contact, sensitivity, tolerance_for
+    from pushpose.studies.compare import (
+        TOLERANCE_METRIC,
+        agreement,
+        final_contact,
+        sensitivity,
+        tolerance_for,
+    )
+
+    recipes: dict[tuple[str, str], str] = {}
 
     by_name = {sc.name: sc for sc in scenarios}
     sample_rows = []
@@ -316,6 +341,7 @@ def _tabulate(scenarios, backends, jobs, results, progress):
             "parameter": sc.sweep.parameter if sc.sweep else "",
             "value": job.value if job.value is not None else math.nan,
             "backend": job.backend,
+            "recipe": _recipe(job.backend, job.scenario, recipes),
             "status": status,
             "error": meta.get("error", "") if status != "ok" else "",
             "u_end_deg": math.nan,
@@ -352,6 +378,7 @@ def _tabulate(scenarios, backends, jobs, results, progress):
             "backend": job.backend,
             "parameter": sc.sweep.parameter if sc.sweep else "",
             "value": job.value if job.value is not None else math.nan,
+            "recipe": _recipe(job.backend, job.scenario, recipes),
             "status": status,
             "error": meta.get("error", "") if status != "ok" else "",
             "sensitive": s.sensitive,
@@ -360,6 +387,7 @@ def _tabulate(scenarios, backends, jobs, results, progress):
             "tolerance_u_max_deg": tol["u_max_deg"],
             "tolerance_theta_end_deg": tol["theta_end_deg"],
             "tolerance_position_end_m": tol["position_end_m"],
+            "tolerance_contact_mismatch": tol["contact_mismatch"],
             "include_sensitive": bool(sc.tolerance.get("include_sensitive", False)),
             "penetration_max_m": meta.get("penetration_max_m", math.nan),
             "tracking_error_max_m": meta.get("tracking_error_max_m", math.nan),
@@ -375,13 +403,14 @@ def _tabulate(scenarios, backends, jobs, results, progress):
             row.update(agreement(rdf, df))
         else:
             row.update(
-                u_max_deg=math.nan, u_rms_deg=math.nan, theta_end_deg=math.nan, position_end_m=math.nan
+                u_max_deg=math.nan,
+                u_rms_deg=math.nan,
+                theta_end_deg=math.nan,
+                position_end_m=math.nan,
+                contact_mismatch_fraction=math.nan,
             )
         row["within_tolerance"] = bool(
-            row["status"] == "ok"
-            and row["u_max_deg"] <= tol["u_max_deg"]
-            and row["theta_end_deg"] <= tol["theta_end_deg"]
-            and row["position_end_m"] <= tol["position_end_m"]
+            row["status"] == "ok" and all(row[col] <= tol[key] for key, col in TOLERANCE_METRIC.items())
         )
         metric_rows.append(row)
     metrics = pd.DataFrame(metric_rows, columns=METRIC_COLUMNS)

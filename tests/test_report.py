@@ -32,6 +32,7 @@ FAIL = (1, "pymunk", "pymunk diverged: object tunnelled through the finger at t 
 SENSITIVE = 3
 VIOLATION = (4, "mujoco")
 THRESHOLD = 5.0
+RECIPES = {"mujoco": "MuJoCo feet, elliptic cone", "pymunk": "pymunk contacts <& implicit friction>"}
 
 
 def _tolerance(sc, backend: str) -> dict[str, float]:
@@ -129,11 +130,13 @@ def make_inputs(n: int = 5, sc=None):
                 "parameter": "start.s0",
                 "value": s0,
                 "backend": b,
+                "recipe": RECIPES[b],
                 "sensitivity_deg_per_mm": sens[i],
                 "sensitive": bool(sens[i] > THRESHOLD),
                 "tolerance_u_max_deg": tol["u_max_deg"],
                 "tolerance_theta_end_deg": tol["theta_end_deg"],
                 "tolerance_position_end_m": tol["position_end_m"],
+                "tolerance_contact_mismatch": 0.02,
                 "penetration_max_m": 1e-5,
                 "tracking_error_max_m": 2e-6,
                 "wall_time_s": 0.5,
@@ -147,6 +150,7 @@ def make_inputs(n: int = 5, sc=None):
                     u_rms_deg=np.nan,
                     theta_end_deg=np.nan,
                     position_end_m=np.nan,
+                    contact_mismatch_fraction=np.nan,
                     within_tolerance=False,
                     events="",
                 )
@@ -161,6 +165,7 @@ def make_inputs(n: int = 5, sc=None):
                     u_rms_deg=float(np.sqrt(np.mean(err["du_deg"] ** 2))),
                     theta_end_deg=th_end,
                     position_end_m=pos_end,
+                    contact_mismatch_fraction=0.0,
                     within_tolerance=bool(
                         u_max <= tol["u_max_deg"]
                         and th_end <= tol["theta_end_deg"]
@@ -243,15 +248,18 @@ def test_summary_counts_match_inputs(inputs, report):
         gate = m[~m["sensitive"]]
         agree = gate[(gate["status"] == "ok") & gate["within_tolerance"]]
         r = rows[b]
+        assert r["recipe"] == RECIPES[b].replace("|", "\\|")
         assert int(r["samples"]) == len(m) == 5
         assert int(r["gate"]) == len(gate) == 4
         assert int(r["agree"]) == len(agree)
         assert int(r["violations"]) == len(gate) - len(agree)
-        assert int(r["sensitive (excluded)"]) == int(m["sensitive"].sum()) == 1
+        assert int(r["exempt"]) == int(m["sensitive"].sum()) == 1
         assert int(r["failed"]) == int((m["status"] != "ok").sum())
         u = gate.loc[gate["status"] == "ok", "u_max_deg"]
-        assert float(r["worst u_max (deg)"]) == pytest.approx(u.max(), rel=2e-3)
-        assert float(r["median u_max (deg)"]) == pytest.approx(u.median(), rel=2e-3)
+        assert float(r["worst u_max gated (deg)"]) == pytest.approx(u.max(), rel=2e-3)
+        assert float(r["median u_max gated (deg)"]) == pytest.approx(u.median(), rel=2e-3)
+        ran = m.loc[m["status"] == "ok", "u_max_deg"]
+        assert float(r["worst u_max all (deg)"]) == pytest.approx(ran.max(), rel=2e-3)
     # the planted cases: pymunk failed once, mujoco violated once, pymunk agreed otherwise
     assert rows["pymunk"]["failed"] == "1" and rows["mujoco"]["failed"] == "0"
     assert rows["mujoco"]["agree"] == "3" and rows["pymunk"]["agree"] == "3"
@@ -366,7 +374,7 @@ def test_two_scenarios_get_per_scenario_rows(tmp_path):
     build_report(tmp_path, *inputs, {**a[3], **b[3]}, a[4])
     md = (tmp_path / "summary.md").read_text(encoding="utf-8")
     assert "## Per scenario" in md
-    assert "| triangle-copy | mujoco | 3 |" in md
+    assert f"| triangle-copy | mujoco | {RECIPES['mujoco']} | 3 |" in md
     html = (tmp_path / "index.html").read_text(encoding="utf-8")
     assert html.count("final contact on the finger against start.s0</h3>") == 2
 
@@ -386,6 +394,46 @@ def test_include_sensitive_puts_sensitive_samples_in_the_gate(inputs):
     samples, metrics, *rest = inputs
     data = ReportData.from_inputs(samples, metrics.assign(include_sensitive=True), *rest)
     summary = backend_summary(data.metrics).set_index("backend")
-    assert summary.loc["mujoco", "gate"] == 5 and summary.loc["mujoco", "sensitive"] == 0
+    assert summary.loc["mujoco", "gate"] == 5 and summary.loc["mujoco", "exempt"] == 0
     # the sensitive sample is off by 12 times the usual offset: outside tolerance
     assert summary.loc["pymunk", "violations"] == 2
+
+
+def test_the_headline_names_each_recipe_where_it_says_agree_and_escapes_text(report):
+    html = (report / "index.html").read_text(encoding="utf-8")
+    verdict = re.search(r'<p class="verdict">(.*?)</p>', html, re.S).group(1)
+    assert "agree with the analytic model within tolerance" in verdict
+    assert "mujoco (MuJoCo feet, elliptic cone) 3 of 4" in verdict
+    # text from the data is escaped by the templates, never inserted as markup
+    assert "pymunk (pymunk contacts &lt;&amp; implicit friction&gt;) 3 of 4" in verdict
+    assert "<& implicit" not in html
+    md = (report / "summary.md").read_text(encoding="utf-8")
+    assert "- mujoco (MuJoCo feet, elliptic cone): 3/4 agree within tolerance" in md
+
+
+def test_exempt_samples_are_listed_with_their_agreement(inputs, report):
+    _, metrics, *_ = inputs
+    md = (report / "summary.md").read_text(encoding="utf-8")
+    assert "## Exempt from the gate (2)" in md  # the sensitive sample, on both engines
+    exempt = [line for line in md.splitlines() if line.startswith("- ") and "deg/mm with s0" in line]
+    assert len(exempt) == 2 and all(f"#{SENSITIVE}" in line for line in exempt)
+    # 12 times the usual offset: pymunk is outside tolerance there, and the worst over all
+    # samples that ran is the exempt one, larger than the gated worst
+    assert any(line.startswith("- pymunk") and "outside tolerance: u_max" in line for line in exempt)
+    m = metrics[(metrics["backend"] == "pymunk") & (metrics["status"] == "ok")]
+    assert m["u_max_deg"].idxmax() == m.index[m["sample"] == SENSITIVE][0]
+    html = (report / "index.html").read_text(encoding="utf-8")
+    assert f"figure5-triangle #{SENSITIVE} (exempt)" in html
+
+
+def test_a_failed_sensitive_push_is_a_gate_violation_in_the_report(inputs):
+    from pushpose.reports.headline import backend_summary
+
+    samples, metrics, *rest = inputs
+    broken = metrics.copy()
+    i = broken.index[(broken["sample"] == SENSITIVE) & (broken["backend"] == "mujoco")][0]
+    broken.loc[i, ["status", "error", "within_tolerance"]] = ["failed", "BackendError: penetration", False]
+    data = ReportData.from_inputs(samples, broken, *rest)
+    summary = backend_summary(data.metrics).set_index("backend")
+    assert summary.loc["mujoco", "gate"] == 5 and summary.loc["mujoco", "exempt"] == 0
+    assert summary.loc["mujoco", "violations"] == 2 and summary.loc["mujoco", "failed"] == 1

@@ -195,3 +195,27 @@ def test_a_sample_that_fails_on_one_backend_is_recorded_and_the_others_go_on(tmp
     assert main(["regress", str(out)]) == 1
     fails = [line for line in capsys.readouterr().out.splitlines() if line.startswith("FAIL")]
     assert len(fails) == 2 and all("mujoco: status" in line for line in fails)
+
+
+def _single_sample(text: str) -> str:
+    """A scenario file's text without its [sweep] table (one sample at its start.s0)."""
+    head, _, rest = text.partition("[sweep]")
+    assert rest, "no [sweep] table"
+    _, _, tail = rest.partition("\n\n")
+    return head + tail
+
+
+def test_a_crashed_sensitive_push_fails_the_gate(tmp_path, capsys):
+    # the issue's reproduction: at s0 = 0.05 the triangle's sample is sensitive, and a pymunk
+    # run that cannot meet max_penetration = 1e-12 fails; the gate used to skip it (exit 0)
+    text = _single_sample((SCENARIOS / "figure5-triangle.toml").read_text())
+    assert "s0 = 0.05\n" in text and "[sweep]" not in text
+    path = tmp_path / "it.toml"
+    path.write_text(text + "\n[backends.pymunk]\nmax_penetration = 1e-12\n")
+    code = main(["regress", str(path), "--backend", "pymunk", "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 1, out
+    fails = [line for line in out.splitlines() if line.startswith("FAIL")]
+    assert len(fails) == 1 and fails[0].startswith("FAIL figure5-triangle[0] pymunk: status = ")
+    assert "penetration" in fails[0]
+    assert out.splitlines()[-1] == "gate: 0 passed, 1 failed, 0 skipped"
