@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.pushpose-installed
 
-.PHONY: venv demo test lint bench gate gate-baseline clean
+.PHONY: venv demo test lint bench gate gate-baseline gate-heldout clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +33,10 @@ gate: $(STAMP)
 
 gate-baseline: $(STAMP)
 	$(BIN)/pushpose regress .ci/gate/*.toml --baseline .ci/gate/baseline.json --update-baseline --quiet
+
+# the held-out part of the gate: random shapes from a seed no tuning used (see the script)
+gate-heldout: $(STAMP)
+	$(BIN)/python .ci/gate/make_heldout.py
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py

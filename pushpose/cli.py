@@ -245,7 +245,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     for _, r in summarize(df).iterrows():
         print(
             f"{r['scenario']:<18} {r['backend']:<9} sigma {r['sigma_deg']:4.2f} deg  "
-            f"{r['success']:>3}/{r['with_data']:<3} {100 * r['success_ratio']:5.1f} % success  "
+            f"{r['success']:>3}/{r['samples']:<3} {100 * r['success_ratio']:5.1f} % success  "
             f"(ambiguous {r['ambiguous']}, wrong {r['wrong']}, not found {r['not_found']}, "
             f"no data {r['no_data']})"
         )

@@ -19,10 +19,11 @@ Outcomes of one (scenario, sample, backend, sigma):
 * ``no_data``: the push lost contact before T (a ``none`` contact row), left u undefined
   at t1 or t2, or the backend failed; nothing to sense from.
 
-The noise tolerance of the sensing is ``max(0.05 deg, 3 sigma)``. Success ratios are given
-over the samples with data (``success_ratio``) and over all samples (``success_ratio_all``);
-``loose_success_ratio`` counts a unique candidate within 2 mm and 2 deg of the truth (the
-near misses that ``wrong`` mostly holds) over the samples with data.
+The noise tolerance of the sensing is ``max(0.05 deg, 3 sigma)``. The headline
+``success_ratio`` is over all samples, so a backend that loses the object on the hard samples
+scores lower (``no_data`` is counted beside it); ``success_ratio_with_data`` is over the
+samples with data; ``loose_success_ratio`` counts a unique candidate within 2 mm and 2 deg
+of the truth (the near misses that ``wrong`` mostly holds), over all samples too.
 
 Layout of ``out_dir``:
 
@@ -479,9 +480,9 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
                 "samples": n,
                 "with_data": with_data,
                 **counts,
-                "success_ratio": counts["success"] / with_data if with_data else math.nan,
-                "success_ratio_all": counts["success"] / n if n else math.nan,
-                "loose_success_ratio": float(_loose(g).sum()) / with_data if with_data else math.nan,
+                "success_ratio": counts["success"] / n if n else math.nan,
+                "success_ratio_with_data": counts["success"] / with_data if with_data else math.nan,
+                "loose_success_ratio": float(_loose(g).sum()) / n if n else math.nan,
                 "true_found_ratio": float(g.loc[g["outcome"] != "no_data", "true_found"].mean())
                 if with_data
                 else math.nan,
@@ -521,10 +522,10 @@ def _write_summary_md(path: Path, summary: pd.DataFrame, info: dict[str, Any]) -
         "initial pose (table method). Noise tolerance of the sensing: max(0.05 deg, 3 sigma).",
         "Success: a unique candidate that is the true initial pose (centroid within 0.5 mm,",
         "orientation within 0.5 deg). `wrong`: a unique candidate, not the true pose. `no_data`:",
-        "the push lost contact before T or failed. `success_ratio` is over the samples with data,",
-        "`success_ratio_all` over all samples. `loose_success_ratio`: a unique candidate within",
-        "2 mm and 2 deg of the true pose (most `wrong` answers are such near misses), over the",
-        "samples with data.",
+        "the push lost contact before T or failed. `success_ratio` is over all samples (a push",
+        "without data is not a success), `success_ratio_with_data` over the samples with data.",
+        "`loose_success_ratio`: a unique candidate within 2 mm and 2 deg of the true pose (most",
+        "`wrong` answers are such near misses), over all samples.",
         "",
         f"Pushes: {info['pushes']} ({info['computed']} computed, {info['reused']} reused); "
         f"wall time {info['elapsed_s']:.1f} s.",
@@ -544,14 +545,14 @@ def _write_summary_md(path: Path, summary: pd.DataFrame, info: dict[str, Any]) -
         "not_found",
         "no_data",
         "success_ratio",
-        "success_ratio_all",
+        "success_ratio_with_data",
         "loose_success_ratio",
     ]
     fmt = {
         "sigma_deg": "g",
         "tolerance_deg": "g",
         "success_ratio": ".3f",
-        "success_ratio_all": ".3f",
+        "success_ratio_with_data": ".3f",
         "loose_success_ratio": ".3f",
     }
     lines += _md_table(summary, cols, fmt)
@@ -571,7 +572,7 @@ def _plot_summary(path: Path, summary: pd.DataFrame) -> None:
             ax.plot(g["sigma_deg"], 100 * g["success_ratio"], marker="o", label=str(backend))
         ax.set_title(name)
         ax.set_xlabel("sensor noise σ (deg)")
-        ax.set_ylabel("success (% of samples with data)")
+        ax.set_ylabel("success (% of all samples)")
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
         ax.legend()

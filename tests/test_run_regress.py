@@ -63,7 +63,6 @@ def test_regress_fails_on_an_impossible_tolerance(tmp_path, capsys):
     text = text.replace("start = 0.002\nstop = 0.337\nnum = 10", "values = [0.08, 0.2]")  # not sensitive
     assert "values = [0.08, 0.2]" in text
     text = text.replace("[tolerance]\nu_max_deg = 0.5", "[tolerance]\nu_max_deg = 1e-9")
-    text = text.replace("[tolerance.pymunk]\nu_max_deg = 1.0", "[tolerance.pymunk]\nu_max_deg = 1e-9")
     path = tmp_path / "tight.toml"
     path.write_text(text)
     code = main(["regress", str(path), "--backend", "pymunk", "--quiet"])
