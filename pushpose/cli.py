@@ -129,6 +129,9 @@ def _cmd_regress(args: argparse.Namespace) -> int:
                 res = run_scenarios(files, args.backends, tmp, progress=not args.quiet, report=False)
                 tables.append(res.metrics)
     metrics = pd.concat(tables, ignore_index=True)
+    if files:
+        for name, backend, reason in res.skipped:  # said even with --quiet: not a pass
+            print(f"NOT RUN {name} {backend}: {reason}")
     gate = check_gate(metrics)
     failures = list(gate.failures)
     notes: list[str] = []

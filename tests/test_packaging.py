@@ -31,6 +31,8 @@ def test_the_wheel_ships_the_packages_and_the_bundled_scenarios(tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
     for toml in SCENARIOS.glob("*.toml"):
         assert f"pushpose/scenarios/{toml.name}" in names
+    templates = sorted((ROOT / "reports" / "templates").iterdir())
+    assert templates and all(f"pushpose/reports/templates/{t.name}" in names for t in templates)
     for module in (
         "pushpose/cli.py",
         "pushpose/analytic/kernels.py",
