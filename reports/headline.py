@@ -256,7 +256,12 @@ class HeadlineSection(Section):
             verdict = "PASS" if c["gate"] == c["agree"] else "FAIL"
             lines.append(
                 f"**{verdict}**: {c['agree']} of {c['gate']} gated engine pushes "
-                f"(sample × engine) agree within tolerance; "
+                f"(sample × engine) agree within tolerance ("
+                + "; ".join(
+                    f"{r['backend']}, {_md_safe(r['recipe'])}: {r['agree']} of {r['gate']}"
+                    for _, r in df.iterrows()
+                )
+                + "); "
                 f"{len(c['violations'])} gate violation(s), "
                 f"{len(c['failures'])} failed push(es), "
                 f"{len(c['exempt'])} of {c['samples']} exempt as sensitive"
