@@ -10,7 +10,7 @@ resources, no scripts.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import cache
 from typing import Any
 
@@ -59,7 +59,7 @@ def environment():
     )
     env.filters["fmt"] = fmt
     env.tests["finite"] = _finite
-    env.tests["mapping"] = lambda v: isinstance(v, dict)
+    env.tests["mapping"] = lambda v: isinstance(v, Mapping)
     env.tests["sequence_value"] = lambda v: isinstance(v, list | tuple)
     return env
 
