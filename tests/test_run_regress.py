@@ -43,11 +43,16 @@ def test_run_writes_the_contract_outputs(gate_run):
         "within_tolerance",
     ]
     assert set(m["backend"]) == {"pymunk", "mujoco"} and len(m) == 20
+    recipes = dict(zip(m["backend"], m["recipe"], strict=True))
+    assert recipes["mujoco"] == "MuJoCo feet, elliptic cone"
+    assert recipes["pymunk"] == "pymunk contacts + implicit support friction solved by this project"
+    assert (m["tolerance_contact_mismatch"] == 0.02).all() and (m["contact_mismatch_fraction"] >= 0).all()
     tidy = pd.read_parquet(gate_run / "data" / "trajectories.parquet")
     assert list(tidy.columns[:3]) == ["scenario", "sample", "backend"]
     assert set(tidy["backend"]) == {"analytic", "pymunk", "mujoco"}
     html = (gate_run / "index.html").read_text()
     assert "data:image/png;base64" in html and "data:image/gif;base64" in html
+    assert "mujoco (MuJoCo feet, elliptic cone)" in html
 
 
 def test_regress_passes_on_a_finished_run(gate_run, capsys, tmp_path):
@@ -63,7 +68,6 @@ def test_regress_fails_on_an_impossible_tolerance(tmp_path, capsys):
     text = text.replace("start = 0.002\nstop = 0.337\nnum = 10", "values = [0.08, 0.2]")  # not sensitive
     assert "values = [0.08, 0.2]" in text
     text = text.replace("[tolerance]\nu_max_deg = 0.5", "[tolerance]\nu_max_deg = 1e-9")
-    text = text.replace("[tolerance.pymunk]\nu_max_deg = 1.0", "[tolerance.pymunk]\nu_max_deg = 1e-9")
     path = tmp_path / "tight.toml"
     path.write_text(text)
     code = main(["regress", str(path), "--backend", "pymunk", "--quiet"])
@@ -195,3 +199,27 @@ def test_a_sample_that_fails_on_one_backend_is_recorded_and_the_others_go_on(tmp
     assert main(["regress", str(out)]) == 1
     fails = [line for line in capsys.readouterr().out.splitlines() if line.startswith("FAIL")]
     assert len(fails) == 2 and all("mujoco: status" in line for line in fails)
+
+
+def _single_sample(text: str) -> str:
+    """A scenario file's text without its [sweep] table (one sample at its start.s0)."""
+    head, _, rest = text.partition("[sweep]")
+    assert rest, "no [sweep] table"
+    _, _, tail = rest.partition("\n\n")
+    return head + tail
+
+
+def test_a_crashed_sensitive_push_fails_the_gate(tmp_path, capsys):
+    # the issue's reproduction: at s0 = 0.05 the triangle's sample is sensitive, and a pymunk
+    # run that cannot meet max_penetration = 1e-12 fails; the gate used to skip it (exit 0)
+    text = _single_sample((SCENARIOS / "figure5-triangle.toml").read_text())
+    assert "s0 = 0.05\n" in text and "[sweep]" not in text
+    path = tmp_path / "it.toml"
+    path.write_text(text + "\n[backends.pymunk]\nmax_penetration = 1e-12\n")
+    code = main(["regress", str(path), "--backend", "pymunk", "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 1, out
+    fails = [line for line in out.splitlines() if line.startswith("FAIL")]
+    assert len(fails) == 1 and fails[0].startswith("FAIL figure5-triangle[0] pymunk: status = ")
+    assert "penetration" in fails[0]
+    assert out.splitlines()[-1] == "gate: 0 passed, 1 failed, 0 skipped"
