@@ -82,7 +82,7 @@ def test_the_held_out_set_has_at_least_20_random_samples_at_the_gate_tolerances(
 def test_pymunk_refuses_finger_friction_on_an_ellipse(mu_c, refused):
     import dataclasses
 
-    from pushpose.engines.pymunk_backend import PymunkSimulator
+    from pushpose.engines.pymunk import PymunkSimulator
 
     sc = load_scenario(GATE / "disc-ellipse.toml")
     sc = dataclasses.replace(sc, contact=dataclasses.replace(sc.contact, mu=mu_c))

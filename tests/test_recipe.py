@@ -8,8 +8,8 @@ import dataclasses
 from conftest import bundled
 
 from pushpose.analytic.backend import AnalyticSimulator
-from pushpose.engines.mujoco_backend import MujocoSimulator
-from pushpose.engines.pymunk_backend import PymunkSimulator
+from pushpose.engines.mujoco import MujocoSimulator
+from pushpose.engines.pymunk import PymunkSimulator
 
 
 def test_the_default_recipe_is_the_backend_name():
@@ -17,12 +17,16 @@ def test_the_default_recipe_is_the_backend_name():
 
 
 def test_engine_recipes_follow_their_settings():
-    assert MujocoSimulator().recipe() == "MuJoCo feet, elliptic cone"
-    assert MujocoSimulator(support="spheres", cone="pyramidal").recipe() == (
-        "MuJoCo spheres rigid on the object (naive), pyramidal cone"
+    assert MujocoSimulator().recipe() == (
+        "MuJoCo feet (each support sphere on its own vertical slide), elliptic cone, N = 256, dt = 0.001 s"
     )
-    assert PymunkSimulator().recipe() == "pymunk contacts + implicit support friction solved by this project"
-    assert "pivot joints (naive)" in PymunkSimulator(support="pivots").recipe()
+    assert MujocoSimulator(support="spheres", cone="pyramidal").recipe() == (
+        "naive: MuJoCo spheres rigid on the object, pyramidal cone, N = 256, dt = 0.001 s"
+    )
+    assert PymunkSimulator().recipe().startswith(
+        "pymunk contacts + implicit support friction solved by this project"
+    )
+    assert PymunkSimulator(support="pivots").recipe().startswith("naive: pymunk PivotJoints")
     assert "split from the contact solve" in PymunkSimulator(coupling="none").recipe()
 
 

@@ -44,15 +44,15 @@ def test_run_writes_the_contract_outputs(gate_run):
     ]
     assert set(m["backend"]) == {"pymunk", "mujoco"} and len(m) == 20
     recipes = dict(zip(m["backend"], m["recipe"], strict=True))
-    assert recipes["mujoco"] == "MuJoCo feet, elliptic cone"
-    assert recipes["pymunk"] == "pymunk contacts + implicit support friction solved by this project"
+    assert recipes["mujoco"].startswith("MuJoCo feet (") and ", elliptic cone, N = " in recipes["mujoco"]
+    assert recipes["pymunk"].startswith("pymunk contacts + implicit support friction solved by this project")
     assert (m["tolerance_contact_mismatch"] == 0.02).all() and (m["contact_mismatch_fraction"] >= 0).all()
     tidy = pd.read_parquet(gate_run / "data" / "trajectories.parquet")
     assert list(tidy.columns[:3]) == ["scenario", "sample", "backend"]
     assert set(tidy["backend"]) == {"analytic", "pymunk", "mujoco"}
     html = (gate_run / "index.html").read_text()
     assert "data:image/png;base64" in html and "data:image/gif;base64" in html
-    assert "mujoco (MuJoCo feet, elliptic cone)" in html
+    assert f"mujoco ({recipes['mujoco']})" in html
 
 
 def test_regress_passes_on_a_finished_run(gate_run, capsys, tmp_path):

@@ -102,6 +102,13 @@ class PymunkSimulator(EngineSimulator):
     def unsupported(self, scenario: Scenario) -> str | None:
         if scenario.finger.shape != "disc":
             return "the pymunk backend models disc fingers only"
+        if scenario.object.shape == "ellipse" and scenario.contact.mu > 0:
+            # pymunk's own finger friction on the 128-gon: the held-out gate
+            # (.ci/gate/heldout-*-ellipse.toml) lost contact and exceeded its tolerances there
+            return (
+                "the pymunk backend models finger friction (contact.mu > 0) on polygons only: "
+                "on its 128-gon ellipse it fails the held-out gate"
+            )
         n = scenario.duration / scenario.output_dt
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             return "the pymunk backend needs a push duration that is a whole number of output.dt"
