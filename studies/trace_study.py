@@ -1,0 +1,581 @@
+"""Pose from the whole tactile trace, measured: trace sensing against an ideal observer.
+
+The study behind issue 14's targets (``python -m pushpose.studies.trace_study --out
+reports/trace``). A push is run on a backend (the analytic model, pymunk, MuJoCo); its
+trace u(t) is read at every output time after 0 up to the first loss of contact; Gaussian
+noise N(0, sigma) is added to every reading; and three methods sense the initial pose:
+
+* ``trace``: :func:`pushpose.analytic.trace.sense_trace` (the table, then direct pushes);
+* ``three_contact``: the paper's method on the same noisy readings at T/2 and T
+  (:func:`pushpose.analytic.table.sense_with_table`, tolerance max(0.05 deg, 3 sigma), as
+  :mod:`pushpose.studies.experiment`);
+* ``ideal``: the test oracle, :class:`IdealObserver`: the exact likelihood (direct pushes
+  on a dense grid of s0, 0.1 mm) at the same reading times, the same likelihood-ratio and
+  goodness-of-fit tests, no table, no refinement.
+
+The sensing assumes reading noise ``max(sigma, SIGMA_FLOOR_DEG)``: a likelihood needs a
+noise level, and at sigma = 0 the engines' own difference from the analytic model is the
+noise (its RMS over a trace, measured on the Figure 5 triangle sweep, is below 0.04 deg for
+pymunk and 0.09 deg for MuJoCo; ``reports/trace/engine_mismatch.csv``).
+
+Outcomes per method: ``success`` (unique and the true pose: centroid within 1 mm and
+orientation within 0.5 deg, up to the shape's symmetry), ``wrong`` (unique, not the true
+pose), ``ambiguous`` (with ``true_found``: whether a candidate is the true pose), ``none``
+(nothing explains the readings), ``no_data`` (the push failed, or lost contact before the
+method's readings). Ratios are over ALL traces.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import sys
+import time
+import zlib
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pushpose.analytic.batch import push_many
+from pushpose.analytic.model import PushModel, build_model
+from pushpose.analytic.sensing import pose_distance, scan_grid
+from pushpose.analytic.trace import (
+    GOF_LEVEL,
+    LR_LEVEL,
+    gof_limit,
+    grid_optima,
+    log_likelihood,
+    lr_threshold,
+)
+from pushpose.atomic import atomic_write, atomic_write_bytes, atomic_write_text, output_folder
+from pushpose.geometry import PolygonShape
+from pushpose.scenario import Scenario
+
+__all__ = [
+    "IdealObserver",
+    "Trace",
+    "analytic_trace",
+    "engine_trace",
+    "is_right",
+    "noisy",
+    "run_trace_study",
+    "with_duration",
+]
+
+#: the true pose: centroid within this (m) ...
+POSITION_TOL_M = 1e-3
+#: ... and orientation within this (deg), up to the shape's symmetry
+THETA_TOL_DEG = 0.5
+#: the smallest reading noise the sensing assumes (deg); see the module docstring
+SIGMA_FLOOR_DEG = 0.1
+#: grid spacing of the ideal observer (m)
+IDEAL_SPACING_M = 1e-4
+METHODS = ("trace", "three_contact", "ideal")
+OUTCOMES = ("success", "ambiguous", "wrong", "none", "no_data")
+
+
+@dataclass(frozen=True)
+class Trace:
+    """Readings of one push: times ``t`` (k,) s (after 0, up to the first loss of contact),
+    ``u`` (k,) deg, ``lost_t`` the time contact was lost (NaN if never), ``status`` ``ok``
+    or why there is no trace."""
+
+    t: np.ndarray
+    u: np.ndarray
+    lost_t: float = math.nan
+    status: str = "ok"
+
+
+def with_duration(sc: Scenario, duration: float) -> Scenario:
+    """The scenario with its (single-segment) finger motion lasting ``duration`` s."""
+    if len(sc.motion) != 1:
+        raise ValueError("with_duration needs a single motion segment")
+    return replace(sc, motion=[replace(sc.motion[0], duration=float(duration))], sweep=None)
+
+
+def output_times(sc: Scenario) -> np.ndarray:
+    """The output grid after 0 (s): dt, 2 dt, ..., T."""
+    n = round(sc.duration / sc.output_dt)
+    return sc.duration * np.arange(1, n + 1) / n
+
+
+def _truncate(t: np.ndarray, u: np.ndarray, contact: np.ndarray | None = None) -> Trace:
+    bad = ~np.isfinite(u) if contact is None else (contact == "none") | ~np.isfinite(u)
+    keep = t > 0
+    idx = np.flatnonzero(bad & keep)
+    if idx.size:
+        lost = float(t[idx[0]])
+        sel = keep & (t < lost)
+    else:
+        lost, sel = math.nan, keep
+    if not sel.any():
+        return Trace(np.zeros(0), np.zeros(0), lost, "lost_contact")
+    return Trace(t[sel].copy(), u[sel].copy(), lost)
+
+
+def analytic_trace(model: PushModel, s0s: Sequence[float], times: np.ndarray) -> list[Trace]:
+    """Noise-free analytic traces (deg) from every start in ``s0s`` at ``times`` (k,)."""
+    b = push_many(model, np.asarray(s0s, dtype=float), np.concatenate([[0.0], times]))
+    out = []
+    for i in range(len(s0s)):
+        if b.status[i] != 0 and not np.any(np.isfinite(b.u[i, 1:])):
+            out.append(Trace(np.zeros(0), np.zeros(0), math.nan, "failed"))
+            continue
+        out.append(_truncate(times, np.degrees(b.u[i, 1:])))
+    return out
+
+
+def engine_trace(sample: Scenario, backend: str, cache: Path) -> Trace:
+    """The trace of ``sample`` on ``backend`` (deg), cached in ``cache`` under a hash of the
+    sample, the backend and its settings."""
+    import pushpose
+    from pushpose.errors import BackendError
+    from pushpose.registry import make_backend
+
+    be = make_backend(backend)
+    key = hashlib.sha256(
+        repr(
+            (
+                1,
+                pushpose.__version__,
+                asdict(sample) | {"source": None},
+                backend,
+                sorted(be.settings_for(sample).items()),
+            )
+        ).encode()
+    ).hexdigest()[:16]
+    path = cache / backend / f"{sample.name}-{sample.start.s0:.6f}-{key}.npz"
+    if path.exists():
+        with np.load(path) as z:
+            return Trace(z["t"], z["u"], float(z["lost_t"]), str(z["status"]))
+    try:
+        traj = be.run(sample)
+        tr = _truncate(np.asarray(traj.t, float), np.asarray(traj.u, float), np.asarray(traj.contact))
+    except BackendError as exc:
+        tr = Trace(np.zeros(0), np.zeros(0), math.nan, f"failed: {exc}".splitlines()[0])
+    import io
+
+    buf = io.BytesIO()
+    np.savez(buf, t=tr.t, u=tr.u, lost_t=tr.lost_t, status=tr.status)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(path, buf.getvalue())
+    return tr
+
+
+def noisy(u: np.ndarray, sigma: float, *parts: Any) -> np.ndarray:
+    """``u`` plus N(0, sigma) noise seeded by ``parts`` (ints and strings)."""
+    if sigma == 0.0:
+        return u.copy()
+    seq = [zlib.crc32(str(p).encode()) for p in parts] + [round(sigma * 1e6)]
+    return u + np.random.default_rng(np.random.SeedSequence(seq)).normal(0.0, sigma, u.shape)
+
+
+def is_right(pose: tuple[float, float, float], truth: tuple[float, float, float], symmetry: int) -> bool:
+    """Whether ``pose`` (m, m, deg) is the true pose (1 mm, 0.5 deg, up to symmetry)."""
+    d, a = pose_distance(pose, truth, symmetry)
+    return d <= POSITION_TOL_M and a <= THETA_TOL_DEG
+
+
+class IdealObserver:
+    """The test oracle: the exact log-likelihood on a dense s0 grid.
+
+    ``U`` (n, m) is u(s0, t) in rad from direct pushes (no table, no interpolation) for the
+    grid ``s0`` (n,) (every polygon edge, vertices excluded; spacing ``spacing`` m) at
+    ``times`` (m,). :meth:`observe` applies the same tests as the trace sensing to the grid
+    optima: unique when every other optimum is rejected at 99 %, none when the best fails
+    the 99.9 % goodness of fit; candidates are merged by pose (up to symmetry).
+    """
+
+    def __init__(self, model: PushModel, times: np.ndarray, spacing: float = IDEAL_SPACING_M):
+        self.model = model
+        self.times = np.asarray(times, dtype=float)
+        self.s0, self.piece = scan_grid(model, 1.0 / spacing)
+        b = push_many(model, self.s0, np.concatenate([[0.0], self.times]))
+        self.U = b.u[:, 1:]
+        Y0 = np.stack([b.x[:, 0], b.y[:, 0], b.theta[:, 0]], axis=1)
+        self.poses = np.column_stack([Y0[:, 0], Y0[:, 1], np.degrees(Y0[:, 2])])
+        self.wrap = not isinstance(model.shape, PolygonShape)
+
+    def observe(self, u_deg: np.ndarray, sigma_deg: float) -> dict[str, Any]:
+        """Status and candidates for readings ``u_deg`` (k,) at the first k times."""
+        k = len(u_deg)
+        sigma = math.radians(sigma_deg)
+        ll = log_likelihood(self.U[:, :k], np.radians(u_deg), sigma)
+        opt = grid_optima(ll, self.piece, wrap=self.wrap)
+        if opt.size == 0:
+            return {"status": "none", "candidates": []}
+        opt = opt[np.argsort(-ll[opt])]
+        sym = self.model.shape.symmetry_order()
+        merged: list[int] = []
+        for i in opt:
+            if not any(
+                pose_distance(tuple(self.poses[i]), tuple(self.poses[j]), sym)[0] <= 5e-4
+                and pose_distance(tuple(self.poses[i]), tuple(self.poses[j]), sym)[1] <= 0.5
+                for j in merged
+            ):
+                merged.append(int(i))
+        best = merged[0]
+        chi2 = -2 * (ll[best] + k * math.log(sigma * math.sqrt(2 * math.pi)))
+        keep = [i for i in merged if 2 * (ll[best] - ll[i]) <= lr_threshold()]
+        if chi2 > gof_limit(k, 1):
+            status, keep = "none", keep[:1]
+        else:
+            status = "unique" if len(keep) == 1 else "ambiguous"
+        return {
+            "status": status,
+            "candidates": [tuple(self.poses[i]) for i in keep],
+            "s0": [float(self.s0[i]) for i in keep],
+        }
+
+
+def _outcome(status: str, poses: list, truth, symmetry: int) -> tuple[str, bool]:
+    right = [is_right(tuple(p), truth, symmetry) for p in poses]
+    if status == "unique":
+        return ("success" if right[0] else "wrong"), right[0]
+    if status == "ambiguous":
+        return "ambiguous", any(right)
+    return "none", False
+
+
+def _three_contact(sc: Scenario, tr: Trace, u_noisy: np.ndarray, sigma: float, table, truth, sym):
+    from pushpose.analytic.table import sense_with_table
+    from pushpose.errors import ScenarioError
+    from pushpose.studies.experiment import noise_tolerance_deg
+
+    T = sc.duration
+    idx = []
+    for t in (T / 2, T):
+        j = np.flatnonzero(np.abs(tr.t - t) <= 1e-9 * T)
+        if not j.size:
+            return "no_data", False
+        idx.append(int(j[0]))
+    contacts = [(float(tr.t[i]), float(u_noisy[i])) for i in idx]
+    try:
+        res = sense_with_table(sc, contacts, tolerance=noise_tolerance_deg(sigma), table=table)
+    except ScenarioError:
+        return "none", False
+    return _outcome(res.status, [(c.x, c.y, c.theta) for c in res.candidates], truth, sym)
+
+
+def evaluate(
+    sc: Scenario,
+    model: PushModel,
+    table,
+    ideal: IdealObserver,
+    s0: float,
+    tr: Trace,
+    sigma: float,
+    rep: int,
+    backend: str,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """One row: the three methods on one noisy trace (see the module docstring)."""
+    from pushpose.analytic.trace import sense_trace
+
+    sym = model.shape.symmetry_order()
+    m_true = build_model(sc, s0=s0)
+    x, y, th = m_true.pose0
+    truth = (float(x), float(y), math.degrees(th))
+    row: dict[str, Any] = {
+        "scenario": sc.name,
+        "duration": sc.duration,
+        "backend": backend,
+        "sigma_deg": sigma,
+        "s0": s0,
+        "rep": rep,
+        "readings": len(tr.t),
+        "lost_t": tr.lost_t,
+    }
+    if tr.status != "ok" or len(tr.t) == 0:
+        for m in METHODS:
+            row[f"{m}_outcome"], row[f"{m}_true_found"] = "no_data", False
+        return row
+    u = noisy(tr.u, sigma, seed, sc.name, f"{s0:.9f}", backend, rep, f"{sc.duration:g}")
+    sig_used = max(sigma, SIGMA_FLOOR_DEG)
+    t0 = time.perf_counter()
+    res = sense_trace(sc, tr.t, u, sigma=sig_used, table=table)
+    row["trace_ms"] = 1e3 * (time.perf_counter() - t0)
+    row["trace_outcome"], row["trace_true_found"] = _outcome(
+        res.status, [(c.x, c.y, c.theta) for c in res.candidates], truth, sym
+    )
+    row["trace_n"] = len(res.candidates)
+    if res.candidates:
+        c = res.candidates[0]
+        row["trace_s0"], row["trace_s0_std"] = c.s0, c.s0_std
+        row["trace_s0_err"] = _s0_error(c.s0, s0, model, (c.x, c.y, c.theta), truth, sym)
+    row["three_contact_outcome"], row["three_contact_true_found"] = _three_contact(
+        sc, tr, u, sigma, table, truth, sym
+    )
+    obs = ideal.observe(u, sig_used)
+    row["ideal_outcome"], row["ideal_true_found"] = _outcome(obs["status"], obs["candidates"], truth, sym)
+    return row
+
+
+def _mismatch(tr: Trace, ref: Trace) -> float:
+    """RMS (deg) of a trace's difference from the analytic one, over their common times."""
+    k = min(len(tr.t), len(ref.t))
+    if k == 0 or not np.allclose(tr.t[:k], ref.t[:k], rtol=0, atol=1e-9):
+        return math.nan
+    return float(np.sqrt(np.mean((tr.u[:k] - ref.u[:k]) ** 2)))
+
+
+def _s0_error(s_est: float, s_true: float, model: PushModel, pose, truth, sym: int) -> float:
+    """s_est - s_true (m) along the boundary, shortest way round; for a symmetric shape
+    the equivalent start nearest the estimate."""
+    per = model.shape.perimeter
+    best = math.inf
+    for q in range(sym):
+        d = (s_est - (s_true + q * per / sym) + per / 2) % per - per / 2
+        if abs(d) < abs(best):
+            best = d
+    return float(best)
+
+
+# ---------------------------------------------------------------------------------------
+# Summaries
+# ---------------------------------------------------------------------------------------
+
+
+def summarize(df: pd.DataFrame, keys: Sequence[str]) -> pd.DataFrame:
+    """Per group of ``keys`` and method: counts of each outcome and the targets' ratios."""
+    rows = []
+    for vals, g in df.groupby(list(keys), sort=False):
+        vals = vals if isinstance(vals, tuple) else (vals,)
+        base = dict(zip(keys, vals, strict=True))
+        n = len(g)
+        ideal_right = g["ideal_outcome"] == "success"
+        for m in METHODS:
+            o = g[f"{m}_outcome"]
+            counts = {k: int((o == k).sum()) for k in OUTCOMES}
+            amb = o == "ambiguous"
+            r = {
+                **base,
+                "method": m,
+                "traces": n,
+                **counts,
+                "success_all": counts["success"] / n if n else math.nan,
+                "wrong_all": counts["wrong"] / n if n else math.nan,
+                "ambiguous_true_found": float(g.loc[amb, f"{m}_true_found"].mean())
+                if amb.any()
+                else math.nan,
+                "success_where_ideal_success": float((o[ideal_right] == "success").mean())
+                if ideal_right.any()
+                else math.nan,
+            }
+            rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def calibration(df: pd.DataFrame) -> dict[str, float]:
+    """Share of unique-and-right trace answers whose true s0 is within 2 s0_std."""
+    u = df[(df["trace_outcome"].isin(["success", "wrong"])) & np.isfinite(df.get("trace_s0_std", np.nan))]
+    inside = (u["trace_s0_err"].abs() <= 2 * u["trace_s0_std"]).mean() if len(u) else math.nan
+    return {"unique_answers": len(u), "inside_2_std": float(inside)}
+
+
+def _md_table(df: pd.DataFrame, cols: Sequence[str]) -> list[str]:
+    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, r in df.iterrows():
+        cells = []
+        for c in cols:
+            v = r[c]
+            if isinstance(v, float):
+                cells.append("" if not math.isfinite(v) else (f"{v:.3f}" if abs(v) < 10 else f"{v:.0f}"))
+            else:
+                cells.append(str(v))
+        out.append("| " + " | ".join(cells) + " |")
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# The study
+# ---------------------------------------------------------------------------------------
+
+
+def _load(name: str) -> Scenario:
+    from pushpose.studies.experiment import resolve_scenario
+
+    return resolve_scenario(f"scenarios/{name}.toml")
+
+
+def sweep_rows(
+    sc: Scenario,
+    backends: Sequence[str],
+    sigmas: Sequence[float],
+    reps: int,
+    cache: Path,
+    samples: int | None = None,
+    progress: bool = True,
+) -> list[dict[str, Any]]:
+    """Every (backend, sample, sigma, repetition) of ``sc``'s start.s0 sweep."""
+    from pushpose.analytic.table import table_for
+
+    base = replace(sc, sweep=None)
+    values = [v for v, _ in sc.samples()] if sc.sweep is not None else [sc.start.s0]
+    if samples is not None and samples < len(values):
+        values = [values[i] for i in np.round(np.linspace(0, len(values) - 1, samples)).astype(int)]
+    model = build_model(base)
+    table = table_for(model)
+    times = output_times(base)
+    ideal = IdealObserver(model, times)
+    reference = analytic_trace(model, values, times)
+    rows = []
+    for backend in backends:
+        if backend == "analytic":
+            traces = reference
+        else:
+            traces = [engine_trace(base.replace_value("start.s0", v), backend, cache) for v in values]
+        for s0, tr, ref in zip(values, traces, reference, strict=True):
+            mismatch = _mismatch(tr, ref)
+            for sigma in sigmas:
+                for rep in range(reps if sigma > 0 else 1):
+                    row = evaluate(base, model, table, ideal, s0, tr, sigma, rep, backend)
+                    row["model_rms_deg"] = mismatch
+                    rows.append(row)
+        if progress:
+            print(f"  {sc.name} {backend}: {len(values)} pushes", file=sys.stderr)
+    return rows
+
+
+def run_trace_study(
+    out_dir: str | Path = "reports/trace",
+    *,
+    scenarios: Sequence[str] = ("figure5-triangle", "hexagon"),
+    backends: Sequence[str] = ("analytic", "pymunk", "mujoco"),
+    sigmas: Sequence[float] = (0.0, 0.5, 1.0, 2.0),
+    reps: int = 4,
+    durations: Sequence[float] = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0),
+    duration_reps: int = 4,
+    samples: int | None = None,
+    cache: str | Path | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the sweeps and the push-duration study; write ``out_dir``/sweeps.csv,
+    sweeps_summary.csv, duration.csv, duration.png, summary.md; return the summary tables."""
+    out = Path(out_dir)
+    output_folder(out)
+    cache_p = Path(cache) if cache else out / "pushes"
+    t0 = time.perf_counter()
+    rows = []
+    for name in scenarios:
+        rows += sweep_rows(_load(name), backends, sigmas, reps, cache_p, samples, progress)
+    df = pd.DataFrame(rows)
+    summ = summarize(df, ["scenario", "backend", "sigma_deg"])
+    calib = calibration(df[df["sigma_deg"] > 0])
+
+    # how long to push: the Figure 5 triangle at sigma = 1 deg, analytic data
+    drows = []
+    tri = _load("figure5-triangle")
+    for T in durations:
+        sc_T = replace(with_duration(tri, T), sweep=tri.sweep)
+        drows += sweep_rows(sc_T, ["analytic"], [1.0], duration_reps, cache_p, samples, progress)
+    ddf = pd.DataFrame(drows)
+    dsum = summarize(ddf, ["duration"])
+    elapsed = time.perf_counter() - t0
+
+    atomic_write_text(out / "sweeps.csv", df.to_csv(index=False, float_format="%.9g"))
+    atomic_write_text(out / "sweeps_summary.csv", summ.to_csv(index=False, float_format="%.6g"))
+    atomic_write_text(out / "duration.csv", ddf.to_csv(index=False, float_format="%.9g"))
+    atomic_write_text(out / "duration_summary.csv", dsum.to_csv(index=False, float_format="%.6g"))
+    _plot_duration(out / "duration.png", dsum)
+    info = {
+        "elapsed_s": elapsed,
+        "calibration": calib,
+        "reps": reps,
+        "duration_reps": duration_reps,
+        "sigma_floor_deg": SIGMA_FLOOR_DEG,
+        "lr_level": LR_LEVEL,
+        "gof_level": GOF_LEVEL,
+    }
+    atomic_write_text(out / "info.json", json.dumps(info, indent=1) + "\n")
+    _write_md(out / "summary.md", summ, dsum, info)
+    return {"summary": summ, "duration": dsum, "info": info}
+
+
+def _plot_duration(path: Path, dsum: pd.DataFrame) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.5, 3.8), layout="constrained")
+    ax = fig.subplots()
+    for m, g in dsum.groupby("method", sort=False):
+        g = g.sort_values("duration")
+        ax.plot(g["duration"], 100 * g["success_all"], marker="o", label=str(m))
+    ax.axhline(95, color="0.5", ls=":", lw=1)
+    ax.set_xlabel("push duration T (s)")
+    ax.set_ylabel("success (% of all traces)")
+    ax.set_title("Figure 5 triangle, σ = 1°, analytic data")
+    ax.set_ylim(-3, 103)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=110, bbox_inches="tight"))
+
+
+def _write_md(path: Path, summ: pd.DataFrame, dsum: pd.DataFrame, info: dict) -> None:
+    cols = [
+        "method",
+        "traces",
+        "success",
+        "ambiguous",
+        "wrong",
+        "none",
+        "no_data",
+        "success_all",
+        "wrong_all",
+        "ambiguous_true_found",
+        "success_where_ideal_success",
+    ]
+    lines = [
+        "# Pose from the whole tactile trace",
+        "",
+        "Written by `python -m pushpose.studies.trace_study --out reports/trace` "
+        f"(wall time {info['elapsed_s']:.0f} s). See the module docstring for the methods and outcomes.",
+        f"Noise repetitions per sample and sigma > 0: {info['reps']}; sensing assumes noise "
+        f"max(sigma, {info['sigma_floor_deg']} deg).",
+        "",
+        "Calibration (unique trace answers, sigma > 0): the true s0 within 2 s0_std in "
+        f"{100 * info['calibration']['inside_2_std']:.1f} % of {info['calibration']['unique_answers']}.",
+        "",
+        "## Figure 5 sweeps: success over all traces",
+        "",
+    ]
+    piv = summ.pivot_table(
+        index=["scenario", "backend", "sigma_deg"], columns="method", values="success_all", sort=False
+    ).reset_index()
+    lines += _md_table(piv, ["scenario", "backend", "sigma_deg", *METHODS])
+    lines += ["", "## Every outcome", ""]
+    lines += _md_table(summ, ["scenario", "backend", "sigma_deg", *cols])
+    lines += ["", "## How long to push (Figure 5 triangle, sigma = 1 deg, analytic data)", ""]
+    lines += _md_table(dsum, ["duration", *cols])
+    lines += ["", "![success vs push duration](duration.png)", ""]
+    atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m pushpose.studies.trace_study", description=__doc__)
+    p.add_argument("--out", default="reports/trace")
+    p.add_argument("--reps", type=int, default=4)
+    p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
+    p.add_argument("--backend", action="append", dest="backends")
+    p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
+    args = p.parse_args(argv)
+    res = run_trace_study(
+        args.out,
+        reps=args.reps,
+        samples=args.samples,
+        backends=args.backends or ("analytic", "pymunk", "mujoco"),
+        cache=args.cache,
+    )
+    print(res["summary"].to_string())
+    print(res["duration"].to_string())
+    print(res["info"])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
