@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +74,8 @@ RECHECK_MARGIN = 10.0
 MAX_RECHECK = 6
 #: the step (m) of the central difference for du/ds0 on direct pushes
 FD_STEP = 2e-6
+#: half-width (m) of the scan of :func:`_refine_direct` (about the table's s0 spacing)
+FD_STEP_SCAN = 3e-4
 
 
 @dataclass(frozen=True)
@@ -427,31 +429,50 @@ class _Direct:
 
 
 def _refine_direct(
-    direct: _Direct, s: float, u_read: np.ndarray, lo: float, hi: float, iterations: int = 3
+    direct: _Direct, s: float, u_read: np.ndarray, lo: float, hi: float, iterations: int = 4
 ) -> tuple[float, float, float]:
-    """Gauss-Newton on direct pushes from ``s``: (s0, RSS, Fisher sum (du/ds0)^2)."""
-    h = FD_STEP
+    """Gauss-Newton on direct pushes from ``s``: (s0, RSS, Fisher sum (du/ds0)^2).
+
+    A start whose push loses contact before the last reading cannot explain the trace;
+    when ``s`` is such a start (the table, interpolating near a loss of contact, can put
+    an optimum just outside the starts that keep contact), the basin [s - 2 h, s + 2 h]
+    (h = ``FD_STEP_SCAN``) is scanned on pushes first and the best start that keeps contact
+    taken; a Gauss-Newton step that leaves those starts is halved back.
+    """
+    U0 = direct.u(np.array([s]))[0]
+    if not np.all(np.isfinite(U0)):
+        xs = np.linspace(max(lo, s - 2 * FD_STEP_SCAN), min(hi, s + 2 * FD_STEP_SCAN), 17)
+        Us = direct.u(xs)
+        rs = np.where(np.all(np.isfinite(Us), axis=1), np.sum((Us - u_read) ** 2, axis=1), np.inf)
+        if not np.isfinite(rs).any():
+            return s, math.inf, 0.0
+        s = float(xs[int(np.argmin(rs))])
     best = (s, math.inf, 0.0)
     for _ in range(iterations):
-        a, b = max(s - h, lo), min(s + h, hi)
+        a, b = max(s - FD_STEP, lo), min(s + FD_STEP, hi)
         U = direct.u(np.array([s, a, b]))
-        if not np.all(np.isfinite(U)):
-            if not np.all(np.isfinite(U[0])):
-                return best
-            g = None
-        else:
-            g = (U[2] - U[1]) / (b - a)
+        if not np.all(np.isfinite(U[0])):
+            break
         r = U[0] - u_read
         rss = float(r @ r)
-        jj = float(g @ g) if g is not None else 0.0
+        if np.all(np.isfinite(U[1:])):
+            g = (U[2] - U[1]) / (b - a)
+        elif np.all(np.isfinite(U[1])):
+            g = (U[0] - U[1]) / (s - a)
+        elif np.all(np.isfinite(U[2])):
+            g = (U[2] - U[0]) / (b - s)
+        else:
+            g = np.zeros_like(r)
+        jj = float(g @ g)
         if rss < best[1]:
             best = (s, rss, jj)
-        elif rss > best[1] * (1 + 1e-9) + 1e-300:
-            break
+        else:
+            # the step made things worse (or left the starts that keep contact): halve it
+            s = 0.5 * (s + best[0])
+            continue
         if jj <= 0:
             break
-        step = -float(g @ r) / jj
-        s_new = min(max(s + step, lo), hi)
+        s_new = min(max(s - float(g @ r) / jj, lo), hi)
         if abs(s_new - s) < 1e-11:
             break
         s = s_new
@@ -620,7 +641,8 @@ def sense_trace_model(
         r = ud - u_read
         rss = float(r @ r) if np.all(np.isfinite(r)) else math.inf
         if not abs(rss - rss_t) <= sigma**2:
-            # the table is not accurate here (a steep or folded u(s0)): refine on pushes
+            # the table is not accurate here (a steep or folded u(s0), or a loss of
+            # contact near the last reading): refine on pushes
             s, rss, fi = _refine_direct(direct, s, u_read, lo, hi)
             ud = direct.u(np.array([s]))[0] if math.isfinite(rss) else ud
         if math.isfinite(rss):
@@ -668,3 +690,260 @@ def sense_trace(
         table=table,
         settings=settings,
     )
+
+
+# ---------------------------------------------------------------------------------------
+# Unknown friction: the likelihood over (s0, p), p the support or the finger friction
+# ---------------------------------------------------------------------------------------
+
+#: what ``--estimate`` can name -> the scenario key it varies
+ESTIMABLE = {"mu": "plane.mu", "contact.mu": "contact.mu"}
+#: spacing of the table nodes over the friction coefficient
+PARAM_STEP = 0.02
+#: the step of the central difference for du/dp on direct pushes
+FD_STEP_PARAM = 1e-5
+
+
+def parse_estimate(spec: str, scenario: Scenario) -> tuple[str, float, float]:
+    """``NAME`` or ``NAME=LO:HI`` -> (scenario key, lo, hi). The default range is the
+    scenario's value x [0.5, 1.5] for mu, [0, 0.5] for contact.mu."""
+    name, _, rng = spec.partition("=")
+    if name not in ESTIMABLE:
+        raise ScenarioError(f"cannot estimate '{name}' (only {', '.join(ESTIMABLE)})", key="--estimate")
+    key = ESTIMABLE[name]
+    if rng:
+        try:
+            lo, hi = (float(v) for v in rng.split(":"))
+        except ValueError:
+            raise ScenarioError(f"range {rng!r} is not LO:HI", key="--estimate") from None
+    elif name == "mu":
+        lo, hi = 0.5 * scenario.plane.mu, 1.5 * scenario.plane.mu
+    else:
+        lo, hi = 0.0, 0.5
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi) or (name == "mu" and lo <= 0):
+        raise ScenarioError(f"range [{lo:g}, {hi:g}] of {name} is not 0 <= LO < HI", key="--estimate")
+    return key, lo, hi
+
+
+@dataclass(frozen=True, eq=False)
+class ParamTables:
+    """Tables over s0 at friction nodes ``values`` (J,) of the scenario key ``key``; every
+    table shares one s0 grid."""
+
+    key: str
+    values: np.ndarray
+    tables: tuple[SenseTable, ...]
+    models: tuple[PushModel, ...]
+
+
+def param_tables(scenario: Scenario, key: str, lo: float, hi: float, settings: dict | None = None):
+    """The (cached) tables of ``scenario`` with ``key`` at nodes every ~PARAM_STEP over
+    [lo, hi] (at least 4 nodes, for the cubic in p)."""
+    n = max(4, math.ceil((hi - lo) / PARAM_STEP) + 1)
+    values = np.linspace(lo, hi, n)
+    models = tuple(build_model(scenario.replace_value(key, float(v))) for v in values)
+    tables = tuple(table_for(m, settings=settings) for m in models)
+    return ParamTables(key, values, tables, models)
+
+
+def _lag_weights(nodes: np.ndarray, x: float) -> tuple[int, np.ndarray, np.ndarray]:
+    """(first node j, weights (4,), derivative weights (4,)) of the cubic through the four
+    nodes nearest ``x``."""
+    j = int(np.clip(np.searchsorted(nodes, x) - 2, 0, len(nodes) - 4))
+    xs = nodes[j : j + 4]
+    w, dw = np.ones(4), np.zeros(4)
+    for a in range(4):
+        others = [xs[b] for b in range(4) if b != a]
+        den = np.prod([xs[a] - o for o in others])
+        d = [x - o for o in others]
+        w[a] = d[0] * d[1] * d[2] / den
+        dw[a] = (d[1] * d[2] + d[0] * d[2] + d[0] * d[1]) / den
+    return j, w, dw
+
+
+def _refine_joint_table(
+    s_nodes: np.ndarray, p_nodes: np.ndarray, W: np.ndarray, u_read, s_start, p_start, bounds
+) -> tuple[float, float, float]:
+    """Gauss-Newton over (s0, p) on the tensor cubic of ``W`` (J, w, k) (p nodes x s0 nodes):
+    (s0, p, RSS)."""
+
+    def at(s, p):
+        jp, wp, dwp = _lag_weights(p_nodes, p)
+        js, ws, dws = _lag_weights(s_nodes, s)
+        block = W[jp : jp + 4, js : js + 4]  # (4, 4, k)
+        pred = np.einsum("a,b,abk->k", wp, ws, block)
+        ds = np.einsum("a,b,abk->k", wp, dws, block)
+        dp = np.einsum("a,b,abk->k", dwp, ws, block)
+        return pred, np.stack([ds, dp], axis=1)
+
+    (slo, shi), (plo, phi) = bounds
+    x = np.array([s_start, p_start])
+    pred, _ = at(*x)
+    best = float(np.sum((pred - u_read) ** 2))
+    if not math.isfinite(best):
+        return float(x[0]), float(x[1]), math.inf
+    for _ in range(20):
+        pred, J = at(*x)
+        r = pred - u_read
+        try:
+            step = -np.linalg.lstsq(J, r, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            break
+        x_new = np.array([min(max(x[0] + step[0], slo), shi), min(max(x[1] + step[1], plo), phi)])
+        r_new = float(np.sum((at(*x_new)[0] - u_read) ** 2))
+        tries = 0
+        while not r_new <= best and tries < 10:
+            x_new = 0.5 * (x_new + x)
+            r_new = float(np.sum((at(*x_new)[0] - u_read) ** 2))
+            tries += 1
+        if not r_new <= best:
+            break
+        done = np.all(np.abs(x_new - x) < [1e-11, 1e-9])
+        x, best = x_new, r_new
+        if done:
+            break
+    return float(x[0]), float(x[1]), best
+
+
+def _direct_joint(scenario: Scenario, key: str, times, u_read, s, p, sbounds, pbounds, settings, iters=3):
+    """Gauss-Newton over (s0, p) on direct pushes: (s0, p, RSS, J (k, 2) at the result,
+    pushes, u (k,))."""
+    grid = times if times[0] == 0.0 else np.concatenate([[0.0], times])
+    off = 0 if times[0] == 0.0 else 1
+    pushes = 0
+    best = None
+    for _ in range(iters):
+        hp = FD_STEP_PARAM
+        pa, pb = max(p - hp, pbounds[0]), min(p + hp, pbounds[1])
+        sa, sb = max(s - FD_STEP, sbounds[0]), min(s + FD_STEP, sbounds[1])
+        m0 = build_model(scenario.replace_value(key, p))
+        U0 = push_many(m0, np.array([s, sa, sb]), grid, threads=1, **settings).u[:, off:]
+        Ua = push_many(
+            build_model(scenario.replace_value(key, pa)), np.array([s]), grid, threads=1, **settings
+        ).u[0, off:]
+        Ub = push_many(
+            build_model(scenario.replace_value(key, pb)), np.array([s]), grid, threads=1, **settings
+        ).u[0, off:]
+        pushes += 5
+        if not np.all(np.isfinite(U0[0])):
+            break
+        r = U0[0] - u_read
+        rss = float(r @ r)
+        J = np.stack([(U0[2] - U0[1]) / (sb - sa), (Ub - Ua) / (pb - pa)], axis=1)
+        if best is not None and rss > best[2]:
+            break
+        best = (s, p, rss, J, U0[0])
+        if not np.all(np.isfinite(J)):
+            break
+        step = -np.linalg.lstsq(J, r, rcond=None)[0]
+        s_new = min(max(s + step[0], sbounds[0]), sbounds[1])
+        p_new = min(max(p + step[1], pbounds[0]), pbounds[1])
+        if abs(s_new - s) < 1e-11 and abs(p_new - p) < 1e-10:
+            break
+        s, p = s_new, p_new
+    if best is None:
+        return s, p, math.inf, None, pushes, None
+    return (*best[:4], pushes, best[4])
+
+
+def sense_trace_joint(
+    scenario: Scenario,
+    times: Sequence[float] | np.ndarray,
+    u: Sequence[float] | np.ndarray,
+    *,
+    sigma: float = DEFAULT_SIGMA_DEG,
+    estimate: Sequence[str] = ("mu",),
+    tables: ParamTables | None = None,
+    settings: dict | None = None,
+) -> TraceResult:
+    """Sense s0 and one friction coefficient together (``estimate``: ``["mu"]`` or
+    ``["contact.mu"]``, optionally ``NAME=LO:HI``); readings and sigma in file units.
+
+    The likelihood is evaluated on the tables over (p nodes x s0 grid), every 2-D local
+    maximum is refined on their tensor cubic and, if the likelihood-ratio test might keep
+    it, by Gauss-Newton on direct pushes; the covariance of (s0, p) is
+    sigma^2 (J^T J)^-1. Each candidate's ``extra`` holds the estimate and its ``_std``."""
+    settings = dict(settings or {})
+    if len(estimate) != 1:
+        raise ScenarioError("estimate one friction coefficient at a time", key="--estimate")
+    key, lo, hi = parse_estimate(estimate[0], scenario)
+    name = estimate[0].partition("=")[0]
+    model = build_model(scenario)
+    t = np.asarray(times, dtype=float)
+    uu = np.asarray(u, dtype=float)
+    check_trace(model, t, uu, source=scenario.source)
+    if not (math.isfinite(sigma) and sigma > 0):
+        raise ScenarioError(f"sigma must be a finite number > 0, got {sigma!r}", key="--sigma")
+    sig = float(model.finger.u_internal(sigma))
+    ur = np.asarray(model.finger.u_internal(uu), dtype=float)
+    pt = tables or param_tables(scenario, key, lo, hi, settings)
+    k = ur.size
+    thr, limit = lr_threshold(), gof_limit(k, 2)
+    tab0 = pt.tables[0]
+    UU = np.stack([table_lookup(tb, t) for tb in pt.tables])  # (J, n, k)
+    ll = np.stack([log_likelihood(Uj, ur, sig) for Uj in UU])  # (J, n)
+    # 2-D local maxima: over s0 within a piece (grid_optima per p row) and over p
+    wrap = not isinstance(model.shape, PolygonShape)
+    cand = []
+    for j in range(len(pt.values)):
+        for i in grid_optima(ll[j], tab0.piece, wrap=wrap):
+            up = ll[j + 1, i] if j + 1 < len(pt.values) else -np.inf
+            dn = ll[j - 1, i] if j > 0 else -np.inf
+            if ll[j, i] >= up and ll[j, i] > dn:
+                cand.append((j, int(i)))
+    n = len(tab0.s0)
+    refined = []
+    for j, i in cand:
+        pid = int(tab0.piece[i])
+        if wrap:
+            idx = np.arange(i - WINDOW, i + WINDOW + 1) % n
+            xs = tab0.s0[i] + (
+                (tab0.s0[idx] - tab0.s0[i] + tab0.perimeter / 2) % tab0.perimeter - tab0.perimeter / 2
+            )
+            sb = (-math.inf, math.inf)
+        else:
+            same = np.flatnonzero(tab0.piece == pid)
+            idx = np.arange(max(same[0], i - WINDOW), min(same[-1], i + WINDOW) + 1)
+            xs = tab0.s0[idx]
+            sb = _piece_bounds(model, pid)
+        W = UU[:, idx, :]
+        if len(idx) < 4 or not np.all(np.isfinite(W)):
+            rss_grid = float(np.sum((UU[j, i] - ur) ** 2))
+            refined.append((rss_grid, float(tab0.s0[i]), float(pt.values[j]), sb))
+            continue
+        bounds = ((max(sb[0], xs[0]), min(sb[1], xs[-1])), (lo, hi))
+        s, p, rss = _refine_joint_table(xs, pt.values, W, ur, float(tab0.s0[i]), float(pt.values[j]), bounds)
+        refined.append((rss, s % tab0.perimeter if wrap else s, p, sb))
+    sig_ext = float(model.finger.u_external(sig))
+    if not refined:
+        return TraceResult("none", (), sig_ext, k, math.inf, limit, 0, 0)
+    refined.sort(key=lambda r: r[0])
+    best_t = refined[0][0]
+    recheck = [r for r in refined if (r[0] - best_t) / sig**2 <= thr + RECHECK_MARGIN][:MAX_RECHECK]
+    exact, pushes = [], 0
+    for _rss, s, p, sb in recheck:
+        s2, p2, rss, J, npush, ud = _direct_joint(scenario, key, t, ur, s, p, sb, (lo, hi), settings)
+        pushes += npush
+        if math.isfinite(rss):
+            exact.append((rss, s2, p2, J, ud))
+    if not exact:
+        return TraceResult("none", (), sig_ext, k, math.inf, limit, len(cand), pushes)
+    merged = _merge_poses(model, exact)
+    best = merged[0][0]
+    chi2 = best[0] / sig**2
+    cands = []
+    for (rss, s, p, J, ud), pose in merged:
+        if (rss - best[0]) / sig**2 > thr:
+            continue
+        try:
+            cov = sig**2 * np.linalg.inv(J.T @ J)
+            s_std, p_std = math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1])
+        except np.linalg.LinAlgError:
+            s_std = p_std = math.inf
+        c = _candidate(model, s, rss, 0.0, ud, ur, sig, pose, {name: float(p), f"{name}_std": float(p_std)})
+        cands.append(replace(c, s0_std=s_std))
+    if chi2 > limit:
+        status, cands = "none", cands[:1]
+    else:
+        status = "unique" if len(cands) == 1 else "ambiguous"
+    return TraceResult(status, tuple(cands), sig_ext, k, float(chi2), limit, len(cand), pushes)

@@ -167,6 +167,10 @@ def _cmd_sense(args: argparse.Namespace) -> int:
     from pushpose.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.trace is not None:
+        return _sense_trace_cli(scenario, args)
+    if not args.contact:
+        raise ScenarioError("give --contact T:U (repeat) or --trace FILE.csv", key="--contact")
     contacts = [_parse_contact(c) for c in args.contact]
     fn = sense_with_table if args.table else sense
     result = fn(scenario, contacts, tolerance=args.tolerance)
@@ -181,6 +185,34 @@ def _cmd_sense(args: argparse.Namespace) -> int:
         print(
             f"  s0 = {c.s0:.6f} m  pose = ({c.x:.5f} m, {c.y:.5f} m, {c.theta:.3f} deg)  "
             f"residual {c.residual:.2e}"
+        )
+    return 0
+
+
+def _sense_trace_cli(scenario, args: argparse.Namespace) -> int:
+    """``sense --trace``: the maximum-likelihood s0 from a whole trace (pushpose.analytic.trace)."""
+    from pushpose.analytic.trace import read_trace_csv, sense_trace, sense_trace_joint
+
+    if args.contact:
+        raise ScenarioError("give either --contact or --trace, not both", key="--trace")
+    t, u = read_trace_csv(args.trace)
+    sigma = 0.5 if args.sigma is None else args.sigma
+    if args.estimate:
+        result = sense_trace_joint(scenario, t, u, sigma=sigma, estimate=args.estimate)
+    else:
+        result = sense_trace(scenario, t, u, sigma=sigma)
+    if args.json:
+        print(json.dumps(result.as_dict()))
+        return 0
+    print(
+        f"{result.status}: {len(result.candidates)} candidate(s) from {result.readings} readings, "
+        f"chi2 {result.chi2:.1f} (limit {result.chi2_limit:.1f})"
+    )
+    for c in result.candidates:
+        extra = "".join(f"  {k} = {v:.4g}" for k, v in c.extra.items())
+        print(
+            f"  s0 = {c.s0:.6f} ± {c.s0_std:.2e} m  pose = ({c.x:.5f} m, {c.y:.5f} m, {c.theta:.3f} deg)  "
+            f"log L {c.log_likelihood:.2f}{extra}"
         )
     return 0
 
@@ -362,9 +394,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--contact",
         action="append",
-        required=True,
         metavar="T:U",
         help="a sensed contact: time (s) and u (deg, or m for a line); repeat in time order",
+    )
+    p.add_argument(
+        "--trace",
+        default=None,
+        metavar="FILE.csv",
+        help="a whole trace, columns t,u (s; deg, or m): the maximum-likelihood s0 (instead of --contact)",
+    )
+    p.add_argument(
+        "--sigma", type=float, default=None, help="reading noise of --trace (deg, or m; default 0.5)"
+    )
+    p.add_argument(
+        "--estimate",
+        action="append",
+        metavar="NAME[=LO:HI]",
+        help="with --trace: estimate support (mu) or finger (contact.mu) friction jointly with s0",
     )
     p.add_argument(
         "--tolerance",

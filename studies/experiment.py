@@ -75,7 +75,7 @@ __all__ = [
 
 DEFAULT_SCENARIOS = ("scenarios/figure5-triangle.toml", "scenarios/hexagon.toml")
 DEFAULT_BACKENDS = ("analytic", "pymunk", "mujoco")
-DEFAULT_SIGMAS_DEG = (0.0, 0.5, 1.0)
+DEFAULT_SIGMAS_DEG = (0.0, 0.5, 1.0, 2.0)
 #: s0 values built for a scenario without a [sweep] ...
 DEFAULT_SWEEP_SAMPLES = 60
 #: ... keep at least this far (m) from every polygon vertex
@@ -84,7 +84,7 @@ VERTEX_CLEARANCE_M = 0.002
 MIN_TOLERANCE_DEG = 0.05
 NOISE_TOLERANCE_SIGMAS = 3.0
 OUTCOMES = ("success", "ambiguous", "wrong", "not_found", "no_data")
-PUSH_FORMAT = 1
+PUSH_FORMAT = 2  # 2: records keep the whole trace (trace_t, trace_u) for trace sensing
 
 
 # ---------------------------------------------------------------------------------------
@@ -237,7 +237,20 @@ def readings(traj, duration: float) -> dict[str, Any]:
         out[f"contact{name}"] = mode
     lost = np.flatnonzero(np.asarray(traj.contact) == "none")
     out["lost_contact_t"] = float(traj.t[lost[0]]) if lost.size else math.nan
+    out.update(trace_readings(traj))
     return out
+
+
+def trace_readings(traj) -> dict[str, list[float]]:
+    """The whole trace for trace sensing: ``trace_t`` (s) and ``trace_u`` (deg), every output
+    row after t = 0 up to (not including) the first loss of contact."""
+    t = np.asarray(traj.t, dtype=float)
+    u = np.asarray(traj.u, dtype=float)
+    bad = (np.asarray(traj.contact) == "none") | ~np.isfinite(u)
+    end = int(np.flatnonzero(bad)[0]) if bad.any() else len(t)
+    sel = slice(0, end)
+    keep = t[sel] > 0
+    return {"trace_t": [float(v) for v in t[sel][keep]], "trace_u": [float(v) for v in u[sel][keep]]}
 
 
 def _run_push(job: PushJob) -> dict[str, Any]:
@@ -491,6 +504,124 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
 
 
 # ---------------------------------------------------------------------------------------
+# Trace sensing (issue 14): the whole trace, beside the three-contact method
+# ---------------------------------------------------------------------------------------
+
+#: the smallest reading noise trace sensing assumes (deg): a likelihood needs a noise
+#: level, and at sigma = 0 the engines' own difference from the model is the noise
+#: (measured in reports/trace: RMS below 0.09 deg for MuJoCo on the Figure 5 triangle)
+TRACE_SIGMA_FLOOR_DEG = 0.1
+TRACE_OUTCOMES = ("success", "ambiguous", "wrong", "not_found", "no_data")
+
+
+def _trace_noise(seed: int, scenario: str, index: int, backend: str, sigma: float, n: int) -> np.ndarray:
+    """N(0, sigma) noise on the n readings of a trace, deg, seeded like :func:`_noise` with
+    a tag of its own."""
+    if sigma == 0.0:
+        return np.zeros(n)
+    ss = np.random.SeedSequence(
+        [
+            int(seed),
+            zlib.crc32(scenario.encode()),
+            int(index),
+            zlib.crc32(backend.encode()),
+            round(sigma * 1e6),
+            zlib.crc32(b"trace"),
+        ]
+    )
+    return np.random.default_rng(ss).normal(0.0, sigma, n)
+
+
+def sense_trace_one(job: PushJob, rec: dict[str, Any], sigma: float, seed: int, table) -> dict[str, Any]:
+    """Trace sensing of one push at noise sigma: ``trace_*`` columns of the experiment row
+    (outcomes as the three-contact method's; the true pose as :func:`same_pose`)."""
+    from pushpose.analytic.sensing import pose_distance, same_pose
+    from pushpose.analytic.trace import sense_trace
+
+    out: dict[str, Any] = {
+        "trace_outcome": "no_data",
+        "trace_readings": 0,
+        "trace_n_candidates": 0,
+        "trace_true_found": False,
+        "trace_best_s0": math.nan,
+        "trace_s0_std": math.nan,
+        "trace_position_error_m": math.nan,
+    }
+    t = np.asarray(rec.get("trace_t") or [], dtype=float)
+    u = np.asarray(rec.get("trace_u") or [], dtype=float)
+    if rec.get("push_status") not in ("ok", "lost_contact") or t.size == 0:
+        return out
+    u = u + _trace_noise(seed, job.scenario_name, job.index, job.backend, sigma, u.size)
+    model, truth = _truth(job.scenario)
+    try:
+        res = sense_trace(job.scenario, t, u, sigma=max(sigma, TRACE_SIGMA_FLOOR_DEG), table=table)
+    except ScenarioError:
+        out["trace_outcome"] = "not_found"
+        return out
+    cands = res.candidates
+    out["trace_readings"] = int(t.size)
+    out["trace_n_candidates"] = len(cands)
+    out["trace_true_found"] = res.status != "none" and any(same_pose(c, truth, model) for c in cands)
+    if cands:
+        d, _ = pose_distance((cands[0].x, cands[0].y, cands[0].theta), truth, model.shape.symmetry_order())
+        out.update(trace_best_s0=cands[0].s0, trace_s0_std=cands[0].s0_std, trace_position_error_m=d)
+    if res.status == "none":
+        out["trace_outcome"] = "not_found"
+    elif res.status == "ambiguous":
+        out["trace_outcome"] = "ambiguous"
+    else:
+        out["trace_outcome"] = "success" if out["trace_true_found"] else "wrong"
+    return out
+
+
+def summarize_trace(df: pd.DataFrame) -> pd.DataFrame:
+    """Per scenario x backend x sigma: the three-contact and the trace method's outcome
+    counts and success over ALL samples."""
+    rows = []
+    for (scen, backend, sigma), g in df.groupby(["scenario", "backend", "sigma_deg"], sort=False):
+        n = len(g)
+        r: dict[str, Any] = {"scenario": scen, "backend": backend, "sigma_deg": float(sigma), "samples": n}
+        for name, col in (("three_contact", "outcome"), ("trace", "trace_outcome")):
+            for o in TRACE_OUTCOMES:
+                r[f"{name}_{o}"] = int((g[col] == o).sum())
+            r[f"{name}_success_all"] = r[f"{name}_success"] / n if n else math.nan
+        rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def write_trace_summary(out: Path, df: pd.DataFrame) -> None:
+    """``experiment_trace_summary.csv`` and ``.md``: :func:`summarize_trace` of ``df``."""
+    summ = summarize_trace(df)
+    atomic_write_text(out / "experiment_trace_summary.csv", summ.to_csv(index=False, float_format="%.6g"))
+    lines = [
+        "# Trace sensing beside the three-contact method",
+        "",
+        "Trace: every output reading up to the first loss of contact, each with N(0, sigma) noise,",
+        f"sensed by maximum likelihood (pushpose.analytic.trace) assuming noise max(sigma, "
+        f"{TRACE_SIGMA_FLOOR_DEG:g} deg). Three-contact: the paper's method (experiment_summary.md).",
+        "Success ratios are over ALL samples.",
+        "",
+    ]
+    cols = [
+        "scenario",
+        "backend",
+        "sigma_deg",
+        "samples",
+        "three_contact_success_all",
+        "trace_success_all",
+        "trace_success",
+        "trace_ambiguous",
+        "trace_wrong",
+        "trace_not_found",
+        "trace_no_data",
+    ]
+    lines += _md_table(
+        summ, cols, {"sigma_deg": "g", "three_contact_success_all": ".3f", "trace_success_all": ".3f"}
+    )
+    atomic_write_text(out / "experiment_trace_summary.md", "\n".join(lines) + "\n")
+
+
+# ---------------------------------------------------------------------------------------
 # Outputs
 # ---------------------------------------------------------------------------------------
 
@@ -674,6 +805,7 @@ def run_experiment(
         rec = records[(job.scenario_name, job.index, job.backend)]
         for sigma in sigmas:
             rows.append(_sense_one(job, rec, sigma, int(seed), tables[job.scenario_name]))
+            rows[-1].update(sense_trace_one(job, rec, sigma, int(seed), tables[job.scenario_name]))
             bar.update()
     bar.close()
     df = pd.DataFrame(rows)
@@ -699,6 +831,7 @@ def run_experiment(
     atomic_write_text(out / "experiment_summary.csv", summary.to_csv(index=False, float_format="%.6g"))
     _write_summary_md(out / "experiment_summary.md", summary, info)
     _plot_summary(out / "experiment.png", summary)
+    write_trace_summary(out, df)
     df.attrs.update(
         pushes=len(jobs), pushes_computed=computed, pushes_reused=len(jobs) - computed, elapsed_s=elapsed
     )
