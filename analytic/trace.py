@@ -30,6 +30,7 @@ Fisher information sum_i (du/ds0)^2 / sigma^2, inverted). With friction unknown
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -136,11 +137,13 @@ class TraceResult:
         }
 
 
+@functools.lru_cache(maxsize=64)
 def lr_threshold(level: float = LR_LEVEL) -> float:
     """2 delta log L above which an optimum is rejected (chi2, 1 degree of freedom)."""
     return float(stats.chi2.ppf(level, 1))
 
 
+@functools.lru_cache(maxsize=4096)
 def gof_limit(readings: int, params: int, level: float = GOF_LEVEL) -> float:
     """The largest RSS / sigma^2 a fit of ``params`` parameters to ``readings`` passes."""
     return float(stats.chi2.ppf(level, max(readings - params, 1)))
@@ -375,40 +378,49 @@ def _refine_windows(XW, IW, U, u_read, LO, HI, start, S, RSS, FI):
 
 
 @njit(cache=True, nogil=True)
-def _lookup(u, tt, times, j0, out):
-    """Cubic Lagrange in t through four table times for every s0 and reading time. Where
-    the stencil j0[c]..j0[c]+3 holds a lost contact (NaN), it shifts left by up to two
-    nodes, as long as the reading is at most one table step past the stencil's last node
-    (a contact lost within the step after that node); NaN otherwise."""
+def _lookup(u, tt, times, j0, u_read, out, rss):
+    """Cubic Lagrange in t through four table times for every s0 and reading time, and the
+    RSS against ``u_read`` per s0 (NaN where a prediction is undefined). Where the stencil
+    j0[c]..j0[c]+3 holds a lost contact (NaN), it shifts left by up to two nodes, as long
+    as the reading is at most one table step past the stencil's last node (a contact lost
+    within the step after that node); NaN otherwise."""
     n, k = out.shape
     m = tt.shape[0]
+    W = np.zeros((k, 3, 4))
+    usable = np.zeros((k, 3), dtype=np.bool_)
     for c in range(k):
         tq = times[c]
-        for i in range(n):
+        for shift in range(3):
+            j = j0[c] - shift
+            if j < 0:
+                break
+            if shift > 0 and tq > tt[j + 3] + (tt[min(j + 4, m - 1)] - tt[j + 3]):
+                break
+            usable[c, shift] = True
+            for a in range(4):
+                w = 1.0
+                for b in range(4):
+                    if a != b:
+                        w *= (tq - tt[j + b]) / (tt[j + a] - tt[j + b])
+                W[c, shift, a] = w
+    for i in range(n):
+        acc_rss = 0.0
+        for c in range(k):
             val = np.nan
             for shift in range(3):
+                if not usable[c, shift]:
+                    break
                 j = j0[c] - shift
-                if j < 0:
+                v0, v1, v2, v3 = u[i, j], u[i, j + 1], u[i, j + 2], u[i, j + 3]
+                if np.isfinite(v0) and np.isfinite(v1) and np.isfinite(v2) and np.isfinite(v3):
+                    val = (
+                        W[c, shift, 0] * v0 + W[c, shift, 1] * v1 + W[c, shift, 2] * v2 + W[c, shift, 3] * v3
+                    )
                     break
-                if shift > 0 and tq > tt[j + 3] + (tt[min(j + 4, m - 1)] - tt[j + 3]):
-                    break
-                ok = True
-                for a in range(4):
-                    if not np.isfinite(u[i, j + a]):
-                        ok = False
-                        break
-                if not ok:
-                    continue
-                acc = 0.0
-                for a in range(4):
-                    w = 1.0
-                    for b in range(4):
-                        if a != b:
-                            w *= (tq - tt[j + b]) / (tt[j + a] - tt[j + b])
-                    acc += w * u[i, j + a]
-                val = acc
-                break
             out[i, c] = val
+            d = val - u_read[c]
+            acc_rss += d * d
+        rss[i] = acc_rss
 
 
 class _Direct:
@@ -517,12 +529,18 @@ def table_lookup(table: SenseTable, times: np.ndarray) -> np.ndarray:
     interpolation in t of :meth:`SenseTable.lookup`; near a loss of contact the stencil
     shifts to the last defined table times (see ``_lookup``), so a reading just before the
     loss is still predicted."""
+    return _table_rss(table, times, np.zeros(len(times)))[0]
+
+
+def _table_rss(table: SenseTable, times: np.ndarray, u_read: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(:func:`table_lookup`, RSS (n,) of the readings ``u_read`` (k,) for every s0)."""
     times = np.ascontiguousarray(times, dtype=float)
     tt = np.ascontiguousarray(table.t, dtype=float)
     j = np.clip(np.searchsorted(tt, times) - 2, 0, len(tt) - 4).astype(np.int64)
     out = np.empty((len(table.s0), len(times)))
-    _lookup(np.ascontiguousarray(table.u), tt, times, j, out)
-    return out
+    rss = np.empty(len(table.s0))
+    _lookup(np.ascontiguousarray(table.u), tt, times, j, np.ascontiguousarray(u_read, dtype=float), out, rss)
+    return out, rss
 
 
 def _pose(model: PushModel, s0: np.ndarray) -> np.ndarray:
@@ -557,12 +575,20 @@ def _merge_poses(model: PushModel, optima: list[tuple]) -> list[tuple[tuple, np.
 
 
 def _table_optima(
-    model: PushModel, table: SenseTable, U: np.ndarray, u_read: np.ndarray, sigma: float
+    model: PushModel,
+    table: SenseTable,
+    U: np.ndarray,
+    u_read: np.ndarray,
+    sigma: float,
+    rss: np.ndarray | None = None,
 ) -> tuple[list[tuple[float, float, float, float, float]], int]:
     """Every local optimum of the likelihood on the table, refined on its cubic in s0:
     ([(RSS, s0, Fisher sum (du/ds0)^2, lo, hi)] best first, number of grid optima); lo, hi
     bound the optimum's piece (the polygon edge, vertices excluded)."""
-    ll_grid = log_likelihood(U, u_read, sigma)
+    if rss is None:
+        ll_grid = log_likelihood(U, u_read, sigma)
+    else:  # the same log L up to a constant, from the fused lookup's RSS
+        ll_grid = np.where(np.isfinite(rss), -0.5 * rss / sigma**2, -np.inf)
     wrap = not isinstance(model.shape, PolygonShape)
     opt = grid_optima(ll_grid, table.piece, wrap=wrap)
     n, per, w = len(table.s0), table.perimeter, 2 * WINDOW + 1
@@ -629,7 +655,8 @@ def sense_trace_model(
     limit = gof_limit(k, 1)
     sig_ext = float(model.finger.u_external(sigma))
     direct = _Direct(model, times, settings)
-    optima, n_grid = _table_optima(model, table, table_lookup(table, times), u_read, sigma)
+    U, rss_grid = _table_rss(table, times, u_read)
+    optima, n_grid = _table_optima(model, table, U, u_read, sigma, rss_grid)
     if not optima:
         return TraceResult("none", (), sig_ext, k, math.inf, limit, 0, 0)
     best_table = optima[0][0]

@@ -123,6 +123,36 @@ def triangle() -> pushpose.Scenario:
     return dataclasses.replace(sc, sweep=None).replace_value("start.s0", 0.08)
 
 
+def sense_trace_case() -> dict[str, float]:
+    """One trace query (100 readings, sigma = 1 deg) on the Figure 5 triangle from a warm
+    table: ``pushpose.analytic.trace.sense_trace`` including the model build."""
+    from pushpose.analytic.trace import sense_trace
+
+    sc = triangle()
+    model = build_model(sc)
+    times = np.linspace(0.01, 1.0, 100)
+    with tempfile.TemporaryDirectory() as tmp:
+        old = os.environ.get("PUSHPOSE_CACHE")
+        os.environ["PUSHPOSE_CACHE"] = tmp
+        try:
+            table = table_for(model)
+        finally:
+            if old is None:
+                os.environ.pop("PUSHPOSE_CACHE")
+            else:
+                os.environ["PUSHPOSE_CACHE"] = old
+    u = sense_trace_readings(model, times)
+    return repeat(lambda: sense_trace(sc, times, u, sigma=1.0, table=table), runs=20, warmup=2)
+
+
+def sense_trace_readings(model, times: np.ndarray) -> np.ndarray:
+    """The analytic trace of ``model``'s start at ``times`` (deg) plus N(0, 1 deg) noise."""
+    from pushpose.analytic.batch import push_many
+
+    b = push_many(model, np.array([model.scenario.start.s0]), np.concatenate([[0.0], times]))
+    return np.degrees(b.u[0, 1:]) + np.random.default_rng(0).normal(0.0, 1.0, len(times))
+
+
 def main() -> int:
     results: dict[str, dict] = {}
     hexagon = PolygonShape.from_listed(
@@ -150,6 +180,8 @@ def main() -> int:
         results["sense_table"] = repeat(
             lambda: sense_with_table(sc, contacts, table=table), runs=20, warmup=2
         )
+
+    results["sense_trace"] = sense_trace_case()
 
     # cold starts in fresh processes (compile caches warm, as after the first run)
     with tempfile.TemporaryDirectory() as tmp:
