@@ -534,8 +534,9 @@ def _trace_noise(seed: int, scenario: str, index: int, backend: str, sigma: floa
 
 def sense_trace_one(job: PushJob, rec: dict[str, Any], sigma: float, seed: int, table) -> dict[str, Any]:
     """Trace sensing of one push at noise sigma: ``trace_*`` columns of the experiment row
-    (outcomes as the three-contact method's; the true pose as :func:`same_pose`)."""
-    from pushpose.analytic.sensing import pose_distance, same_pose
+    (outcomes as the three-contact method's; the true pose within the tolerances of
+    :func:`pushpose.analytic.sensing.same_pose`)."""
+    from pushpose.analytic.sensing import POSE_TOLERANCE_DEG, POSE_TOLERANCE_M, pose_distance
     from pushpose.analytic.trace import sense_trace
 
     out: dict[str, Any] = {
@@ -561,9 +562,15 @@ def sense_trace_one(job: PushJob, rec: dict[str, Any], sigma: float, seed: int, 
     cands = res.candidates
     out["trace_readings"] = int(t.size)
     out["trace_n_candidates"] = len(cands)
-    out["trace_true_found"] = res.status != "none" and any(same_pose(c, truth, model) for c in cands)
+    sym = model.shape.symmetry_order()
+
+    def is_truth(c) -> bool:
+        d, a = pose_distance((c.x, c.y, c.theta), truth, sym)
+        return d <= POSE_TOLERANCE_M and a <= POSE_TOLERANCE_DEG
+
+    out["trace_true_found"] = res.status != "none" and any(is_truth(c) for c in cands)
     if cands:
-        d, _ = pose_distance((cands[0].x, cands[0].y, cands[0].theta), truth, model.shape.symmetry_order())
+        d, _ = pose_distance((cands[0].x, cands[0].y, cands[0].theta), truth, sym)
         out.update(trace_best_s0=cands[0].s0, trace_s0_std=cands[0].s0_std, trace_position_error_m=d)
     if res.status == "none":
         out["trace_outcome"] = "not_found"

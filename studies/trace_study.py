@@ -556,6 +556,166 @@ def _write_md(path: Path, summ: pd.DataFrame, dsum: pd.DataFrame, info: dict) ->
     atomic_write_text(path, "\n".join(lines) + "\n")
 
 
+class IdealObserverJoint:
+    """The oracle with friction unknown: the exact log-likelihood on a dense grid of
+    (p, s0) (``p_values`` (J,) of the scenario key ``key``; s0 every ``spacing`` m), the
+    same tests (2-D grid optima, likelihood ratio at 99 %, goodness of fit at 99.9 % with
+    k - 2 degrees of freedom)."""
+
+    def __init__(self, sc: Scenario, key: str, p_values, times, spacing: float = 2e-4):
+        self.p = np.asarray(p_values, dtype=float)
+        self.times = np.asarray(times, dtype=float)
+        models = [build_model(sc.replace_value(key, float(v))) for v in self.p]
+        self.model = models[0]
+        self.s0, self.piece = scan_grid(self.model, 1.0 / spacing)
+        grid = np.concatenate([[0.0], self.times])
+        self.U = np.stack([push_many(m, self.s0, grid).u[:, 1:] for m in models])  # (J, n, m)
+        b = push_many(self.model, self.s0, np.array([0.0]))
+        self.poses = np.column_stack([b.x[:, 0], b.y[:, 0], np.degrees(b.theta[:, 0])])
+
+    def observe(self, u_deg: np.ndarray, sigma_deg: float) -> dict[str, Any]:
+        k = len(u_deg)
+        sigma = math.radians(sigma_deg)
+        ll = np.stack([log_likelihood(Uj[:, :k], np.radians(u_deg), sigma) for Uj in self.U])
+        cand = []
+        for j in range(len(self.p)):
+            for i in grid_optima(ll[j], self.piece):
+                up = ll[j + 1, i] if j + 1 < len(self.p) else -np.inf
+                dn = ll[j - 1, i] if j > 0 else -np.inf
+                if ll[j, i] >= up and ll[j, i] > dn:
+                    cand.append((float(ll[j, i]), j, int(i)))
+        if not cand:
+            return {"status": "none", "candidates": [], "p": []}
+        cand.sort(reverse=True)
+        sym = self.model.shape.symmetry_order()
+        merged: list[tuple[float, int, int]] = []
+        for c in cand:
+            pc = tuple(self.poses[c[2]])
+            if not any(
+                pose_distance(pc, tuple(self.poses[m[2]]), sym)[0] <= 5e-4
+                and pose_distance(pc, tuple(self.poses[m[2]]), sym)[1] <= 0.5
+                for m in merged
+            ):
+                merged.append(c)
+        best = merged[0]
+        chi2 = -2 * (best[0] + k * math.log(sigma * math.sqrt(2 * math.pi)))
+        keep = [m for m in merged if 2 * (best[0] - m[0]) <= lr_threshold()]
+        if chi2 > gof_limit(k, 2):
+            status, keep = "none", keep[:1]
+        else:
+            status = "unique" if len(keep) == 1 else "ambiguous"
+        return {
+            "status": status,
+            "candidates": [tuple(self.poses[m[2]]) for m in keep],
+            "p": [float(self.p[m[1]]) for m in keep],
+        }
+
+
+def run_mu_study(
+    out_dir: str | Path = "reports/trace",
+    *,
+    mu_range: tuple[float, float] = (0.2, 0.4),
+    sigmas: Sequence[float] = (0.5, 1.0),
+    samples: int = 30,
+    reps: int = 2,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Support friction unknown in ``mu_range``: the Figure 5 triangle (analytic data), each
+    sample's true mu drawn uniformly in the range; joint trace sensing
+    (:func:`pushpose.analytic.trace.sense_trace_joint`) against :class:`IdealObserverJoint`
+    (mu every 0.01, s0 every 0.2 mm). Writes mu.csv and mu_summary.md."""
+    from pushpose.analytic.trace import param_tables, sense_trace_joint
+
+    out = Path(out_dir)
+    output_folder(out)
+    t0 = time.perf_counter()
+    tri = _load("figure5-triangle")
+    base = replace(tri, sweep=None)
+    values = [v for v, _ in tri.samples()]
+    values = [values[i] for i in np.round(np.linspace(0, len(values) - 1, samples)).astype(int)]
+    times = output_times(base)
+    lo, hi = mu_range
+    tables = param_tables(base, "plane.mu", lo, hi)
+    ideal = IdealObserverJoint(base, "plane.mu", np.round(np.arange(lo, hi + 1e-9, 0.01), 10), times)
+    rng = np.random.default_rng(seed)
+    mus = rng.uniform(lo, hi, len(values))
+    rows = []
+    for s0, mu in zip(values, mus, strict=True):
+        sc_mu = base.replace_value("plane.mu", float(mu))
+        m = build_model(sc_mu)
+        (tr,) = analytic_trace(m, [s0], times)
+        x, y, th = build_model(sc_mu, s0=s0).pose0
+        truth = (float(x), float(y), math.degrees(th))
+        for sigma in sigmas:
+            for rep in range(reps):
+                row: dict[str, Any] = {"s0": s0, "mu": float(mu), "sigma_deg": sigma, "rep": rep}
+                if tr.status != "ok" or not len(tr.t):
+                    row.update(trace_outcome="no_data", ideal_outcome="no_data")
+                    rows.append(row)
+                    continue
+                u = noisy(tr.u, sigma, seed, "mu", f"{s0:.9f}", f"{mu:.9f}", rep)
+                q0 = time.perf_counter()
+                res = sense_trace_joint(base, tr.t, u, sigma=sigma, estimate=[f"mu={lo}:{hi}"], tables=tables)
+                row["trace_s"] = time.perf_counter() - q0
+                row["trace_outcome"], row["trace_true_found"] = _outcome(
+                    res.status, [(c.x, c.y, c.theta) for c in res.candidates], truth, 1
+                )
+                if res.candidates:
+                    c = res.candidates[0]
+                    row.update(
+                        trace_mu=c.extra["mu"],
+                        trace_mu_std=c.extra["mu_std"],
+                        trace_s0=c.s0,
+                        trace_s0_std=c.s0_std,
+                    )
+                obs = ideal.observe(u, sigma)
+                row["ideal_outcome"], row["ideal_true_found"] = _outcome(
+                    obs["status"], obs["candidates"], truth, 1
+                )
+                row["ideal_mu"] = obs["p"][0] if obs["p"] else math.nan
+                rows.append(row)
+    df = pd.DataFrame(rows)
+    atomic_write_text(out / "mu.csv", df.to_csv(index=False, float_format="%.9g"))
+    lines = [
+        "# Support friction unknown: joint (s0, mu) trace sensing",
+        "",
+        "Written by `python -m pushpose.studies.trace_study --part mu --out reports/trace` "
+        f"(wall time {time.perf_counter() - t0:.0f} s). Figure 5 triangle, analytic data, "
+        f"{len(values)} starts from its sweep, true mu uniform in [{lo:g}, {hi:g}], {reps} noise draws.",
+        "Ideal observer: the exact likelihood on mu every 0.01 x s0 every 0.2 mm, same tests.",
+        "",
+        "| sigma_deg | method | traces | success | ambiguous | wrong | none | success_all | wrong_all "
+        "| ambiguous_true_found | success_where_ideal_success |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for sigma, g in df.groupby("sigma_deg"):
+        ideal_right = g["ideal_outcome"] == "success"
+        for m in ("trace", "ideal"):
+            o = g[f"{m}_outcome"]
+            amb = o == "ambiguous"
+            n = len(g)
+            tf = float(g.loc[amb, f"{m}_true_found"].mean()) if amb.any() else math.nan
+            sw = float((o[ideal_right] == "success").mean()) if ideal_right.any() else math.nan
+            lines.append(
+                f"| {sigma:g} | {m} | {n} | {(o == 'success').sum()} | {amb.sum()} | {(o == 'wrong').sum()} "
+                f"| {(o == 'none').sum()} | {(o == 'success').mean():.3f} | {(o == 'wrong').mean():.3f} "
+                f"| {tf:.3f} | {sw:.3f} |"
+            )
+    lines += ["", "mu from the trace (best candidate of unique-and-right answers):", ""]
+    lines += ["| sigma_deg | answers | median abs mu error | median mu_std | abs error <= 2 mu_std |"]
+    lines += ["|---|---|---|---|---|"]
+    for sigma, g in df.groupby("sigma_deg"):
+        ok = g[g["trace_outcome"] == "success"]
+        if len(ok):
+            err = (ok["trace_mu"] - ok["mu"]).abs()
+            lines.append(
+                f"| {sigma:g} | {len(ok)} | {err.median():.4f} | {ok['trace_mu_std'].median():.4f} "
+                f"| {(err <= 2 * ok['trace_mu_std']).mean():.3f} |"
+            )
+    atomic_write_text(out / "mu_summary.md", "\n".join(lines) + "\n")
+    return df
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m pushpose.studies.trace_study", description=__doc__)
     p.add_argument("--out", default="reports/trace")
@@ -563,7 +723,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
     p.add_argument("--backend", action="append", dest="backends")
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
+    p.add_argument("--part", choices=["sweeps", "mu"], default="sweeps", help="sweeps and durations, or mu")
     args = p.parse_args(argv)
+    if args.part == "mu":
+        df = run_mu_study(args.out)
+        print((Path(args.out) / "mu_summary.md").read_text())
+        return 0 if len(df) else 1
     res = run_trace_study(
         args.out,
         reps=args.reps,

@@ -238,10 +238,39 @@ def test_cli_trace_json(tmp_path, capsys, setup):
     assert "duration = 1.0" in text
     toml.write_text(text.replace("duration = 1.0", f"duration = {DURATION}"))
     (tr,) = analytic_trace(model, [0.05], times)
-    p = _write(tmp_path, "t,u\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(tr.t, tr.u, strict=True)))
+    p = _write(
+        tmp_path, "t,u\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(tr.t, tr.u, strict=True))
+    )
     assert main(["sense", str(toml), "--trace", str(p), "--sigma", "0.2", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["status"] in ("unique", "ambiguous")
     c = data["candidates"][0]
     assert {"s0", "x", "y", "theta", "residual", "s0_std", "log_likelihood"} <= set(c)
     assert c["s0"] == pytest.approx(0.05, abs=1e-4)
+
+
+def test_experiment_reports_trace_sensing(tmp_path, monkeypatch):
+    """``run_experiment`` senses every push's whole trace beside the three contacts, and
+    summarises both over all samples (the analytic model's own pushes at sigma = 0)."""
+    import pandas as pd
+
+    from pushpose.studies.experiment import run_experiment
+
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "exp"
+    df = run_experiment(
+        out,
+        scenarios=(bundled("hexagon").source,),
+        backends=("analytic",),
+        sigmas_deg=(0.0, 1.0),
+        samples=[0.03, 0.12],
+        progress=False,
+        workers=1,
+    )
+    assert set(df.trace_outcome) <= {"success", "ambiguous", "wrong", "not_found", "no_data"}
+    exact = df[df.sigma_deg == 0.0]
+    assert (exact.trace_outcome == "success").all(), exact[["s0", "trace_outcome"]]
+    assert (df.trace_readings == 100).all()
+    summ = pd.read_csv(out / "experiment_trace_summary.csv")
+    assert set(summ.columns) >= {"three_contact_success_all", "trace_success_all"}
+    assert (out / "experiment_trace_summary.md").stat().st_size > 0
