@@ -103,10 +103,15 @@ class TraceCandidate:
             "y": self.y,
             "theta": self.theta,
             "residual": self.residual,
-            "s0_std": self.s0_std,
+            "s0_std": _finite_or_none(self.s0_std),
             "log_likelihood": self.log_likelihood,
-            **self.extra,
+            **{k: _finite_or_none(v) for k, v in self.extra.items()},
         }
+
+
+def _finite_or_none(v: float) -> float | None:
+    """``v``, or None (JSON null) for an infinite uncertainty (a flat likelihood)."""
+    return float(v) if math.isfinite(v) else None
 
 
 @dataclass(frozen=True)
@@ -132,7 +137,7 @@ class TraceResult:
             "candidates": [c.as_dict() for c in self.candidates],
             "sigma": self.sigma,
             "readings": self.readings,
-            "chi2": self.chi2,
+            "chi2": _finite_or_none(self.chi2),
             "chi2_limit": self.chi2_limit,
         }
 
