@@ -458,7 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="sigmas",
         type=float,
         metavar="DEG",
-        help="sensor noise sigma in deg (repeat; default 0, 0.5, 1)",
+        help="sensor noise sigma in deg (repeat; default 0, 0.5, 1, 2)",
     )
     p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
     p.add_argument("--quick", action="store_true", help="8 samples per scenario unless --samples is given")
