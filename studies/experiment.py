@@ -509,7 +509,7 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
 
 #: the smallest reading noise trace sensing assumes (deg): a likelihood needs a noise
 #: level, and at sigma = 0 the engines' own difference from the model is the noise
-#: (measured in reports/trace: RMS below 0.09 deg for MuJoCo on the Figure 5 triangle)
+#: (reports/trace/sweeps.csv, column model_rms_deg: at most 0.098 deg for MuJoCo on the Figure 5 triangle)
 TRACE_SIGMA_FLOOR_DEG = 0.1
 TRACE_OUTCOMES = ("success", "ambiguous", "wrong", "not_found", "no_data")
 

@@ -15,8 +15,9 @@ noise N(0, sigma) is added to every reading; and three methods sense the initial
 
 The sensing assumes reading noise ``max(sigma, SIGMA_FLOOR_DEG)``: a likelihood needs a
 noise level, and at sigma = 0 the engines' own difference from the analytic model is the
-noise (its RMS over a trace, measured on the Figure 5 triangle sweep, is below 0.04 deg for
-pymunk and 0.09 deg for MuJoCo; ``reports/trace/engine_mismatch.csv``).
+noise. Its RMS over a trace is the column ``model_rms_deg`` of ``reports/trace/sweeps.csv``
+(on the Figure 5 triangle sweep: median 0.017 deg and largest 0.035 deg for pymunk, median
+0.067 deg and largest 0.098 deg for MuJoCo).
 
 Outcomes per method: ``success`` (unique and the true pose: centroid within 1 mm and
 orientation within 0.5 deg, up to the shape's symmetry), ``wrong`` (unique, not the true
