@@ -450,7 +450,7 @@ def run_trace_study(
     scenarios: Sequence[str] = ("figure5-triangle", "hexagon"),
     backends: Sequence[str] = ("analytic", "pymunk", "mujoco"),
     sigmas: Sequence[float] = (0.0, 0.5, 1.0, 2.0),
-    reps: int = 4,
+    reps: int = 3,
     durations: Sequence[float] = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0),
     duration_reps: int = 4,
     samples: int | None = None,
@@ -720,7 +720,7 @@ def run_mu_study(
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m pushpose.studies.trace_study", description=__doc__)
     p.add_argument("--out", default="reports/trace")
-    p.add_argument("--reps", type=int, default=4)
+    p.add_argument("--reps", type=int, default=3, help="noise draws per sample and sigma > 0")
     p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
     p.add_argument("--backend", action="append", dest="backends")
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
