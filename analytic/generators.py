@@ -17,12 +17,18 @@ exactly what an uninterrupted one would.
   normal is within 50 deg of the motion, and s0 ~ U(0, perimeter) at least 1 mm from any
   vertex. A push that loses contact before its end is drawn again, since the sensor must
   feel contact at every sample time.
+
+Every redraw is a draw that the table does not use. :class:`DrawLog` counts the draws made
+for one test and why each unused one was rejected (the keys of :data:`REASONS`), so
+``pushpose table1`` can say how its tests were selected.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
+from collections import Counter
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,7 +43,36 @@ from pushpose.scenario import (
     StartSpec,
 )
 
-__all__ = ["ROWS", "draw_scenario", "random_ellipse", "random_polygon", "rng_for"]
+__all__ = ["REASONS", "ROWS", "DrawLog", "draw_scenario", "random_ellipse", "random_polygon", "rng_for"]
+
+#: Why a draw was not used: key -> description (``failed_push:KIND`` carries the
+#: :class:`pushpose.errors.BackendError` kind, e.g. ``failed_push:painleve``).
+REASONS: dict[str, str] = {
+    "polygon_short_edge": "polygon with an edge shorter than 8 mm",
+    "polygon_far_vertex": "polygon with a vertex farther than 10 cm from the origin",
+    "polygon_few_sides": "line arrangement whose origin cell has fewer than 3 sides",
+    "start_near_vertex": "start s0 within 1 mm of a polygon vertex",
+    "failed_push": "the analytic push failed (kind after the colon)",
+    "push_ended_early": "the push stopped before its end",
+    "lost_contact": "the push lost contact before its end",
+}
+
+
+@dataclass
+class DrawLog:
+    """The draws made for one test: ``draws`` in all (the used one included) and
+    ``rejected`` reason -> count of the unused ones."""
+
+    draws: int = 0
+    rejected: Counter = field(default_factory=Counter)
+
+    def reject(self, reason: str) -> None:
+        self.draws += 1
+        self.rejected[reason] += 1
+
+    def as_dict(self) -> dict:
+        return {"draws": self.draws, "rejected": dict(sorted(self.rejected.items()))}
+
 
 #: Table 1 rows: name -> (finger kind, object kind, plane mu range, paper tests, paper successes,
 #: paper minutes per test).
@@ -61,9 +96,15 @@ def random_ellipse(rng: np.random.Generator) -> ObjectSpec:
 
 
 def random_polygon(
-    rng: np.random.Generator, *, min_edge: float = 0.008, max_radius: float = 0.1
+    rng: np.random.Generator,
+    *,
+    min_edge: float = 0.008,
+    max_radius: float = 0.1,
+    log: DrawLog | None = None,
 ) -> ObjectSpec:
-    """The origin's cell in an arrangement of random lines (see the module docstring)."""
+    """The origin's cell in an arrangement of random lines (see the module docstring);
+    every cell drawn again is counted in ``log``."""
+    log = log if log is not None else DrawLog()
     while True:
         n = int(rng.integers(5, 10))
         phi = rng.uniform(0, 2 * math.pi, n)
@@ -81,6 +122,7 @@ def random_polygon(
                 if np.all(normals @ p <= d + 1e-12):
                     verts.append(p)
         if len(verts) < 3:
+            log.reject("polygon_few_sides")
             continue
         v = np.array(verts)
         v = v[np.argsort(np.arctan2(v[:, 1], v[:, 0]))]
@@ -91,7 +133,13 @@ def random_polygon(
         v = np.array(keep)
         edges = np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1)
         radius = np.linalg.norm(v, axis=1).max()
-        if len(v) >= 3 and edges.min() >= min_edge and radius <= max_radius:
+        if len(v) < 3:
+            log.reject("polygon_few_sides")
+        elif edges.min() < min_edge:
+            log.reject("polygon_short_edge")
+        elif radius > max_radius:
+            log.reject("polygon_far_vertex")
+        else:
             return ObjectSpec(shape="polygon", vertices=tuple(map(tuple, v.round(12))), mass=0.1)
 
 
@@ -102,16 +150,20 @@ def random_finger(rng: np.random.Generator, kind: str) -> FingerSpec:
     return FingerSpec(shape="ellipse", semi_axes=(a, a * rng.uniform(0.3, 1.0)))
 
 
-def draw_scenario(row: str, rng: np.random.Generator, *, duration: float = 1.0) -> Scenario:
-    """One random Table 1 test of ``row`` whose push keeps contact to the end."""
+def draw_scenario(
+    row: str, rng: np.random.Generator, *, duration: float = 1.0, log: DrawLog | None = None
+) -> Scenario:
+    """One random Table 1 test of ``row`` whose push keeps contact to the end; ``log``
+    counts every draw made (the one returned included) and why the others were rejected."""
     from pushpose.analytic.kernels import FREE
     from pushpose.analytic.model import build_model
     from pushpose.analytic.solve import solve_push
     from pushpose.errors import BackendError
 
+    log = log if log is not None else DrawLog()
     finger_kind, object_kind, (mu_lo, mu_hi), *_ = ROWS[row]
     for _ in range(200):
-        obj = random_ellipse(rng) if object_kind == "ellipse" else random_polygon(rng)
+        obj = random_ellipse(rng) if object_kind == "ellipse" else random_polygon(rng, log=log)
         finger = random_finger(rng, finger_kind)
         shape = make_object(obj)
         fing = make_finger(finger)
@@ -128,6 +180,7 @@ def draw_scenario(row: str, rng: np.random.Generator, *, duration: float = 1.0) 
             u0 = math.degrees(u)
         s0 = float(rng.uniform(0, shape.perimeter))
         if object_kind == "polygon" and np.min(np.abs(shape.S - s0)) < 1e-3:
+            log.reject("start_near_vertex")
             continue
         mu = float(rng.uniform(mu_lo, mu_hi)) if mu_hi > 0 else 0.0
         sc = Scenario(
@@ -141,8 +194,14 @@ def draw_scenario(row: str, rng: np.random.Generator, *, duration: float = 1.0) 
         )
         try:
             sol = solve_push(build_model(sc), t_grid=np.linspace(0, duration, 11))
-        except BackendError:
+        except BackendError as exc:
+            log.reject(f"failed_push:{exc.kind or 'numerical'}")
             continue
-        if len(sol.t) == 11 and not np.any(sol.modes == FREE):
+        if len(sol.t) < 11:
+            log.reject("push_ended_early")
+        elif np.any(sol.modes == FREE):
+            log.reject("lost_contact")
+        else:
+            log.draws += 1
             return sc
     raise RuntimeError(f"could not draw a {row} push that keeps contact")

@@ -1,16 +1,30 @@
-"""The benchmark suite: ``make bench`` -> reports/bench/results.json and a table.
+"""The benchmark suite: ``make bench`` -> reports/bench/results.json, history.jsonl and a table.
 
-Every figure is the median of repeated runs, in seconds, with its spread (interquartile
-range, min, max), all measured in this one run so the ratios compare like with like.
-Compiled code is warmed up first; the cold start of ``pushpose simulate`` in a fresh
+Every case in :data:`CASES` (a registry: add one with :func:`case`) is timed ``runs`` times
+after ``warmup`` untimed calls; every timed sample is stored (``samples_s``) beside its
+median, interquartile range (only with 4 or more samples; ``null`` otherwise), min and max.
+Each case also checks the answer it timed, on every call, against an independent value (a
+dense quadrature, a tighter solve, the scenario's agreement tolerance, the known start of a
+sensing query, Table 1 success ratios): a fast wrong answer raises :class:`CheckFailed`, the
+bench writes nothing and exits 1.
+
+``results.json`` holds the latest run; ``history.jsonl`` gains one JSON line per run (never
+rewritten), with the commit, the time and the machine, so figures can be compared across
+runs. Compiled code is warmed up first; the cold start of ``pushpose simulate`` in a fresh
 process is measured separately (``cold_start_simulate``, with the compile cache warm, and
 ``cold_start_import`` for ``import pushpose``).
+
+Usage: ``python benchmarks/bench.py [--only NAME ...] [--skip NAME ...] [--table1-full]``.
+``table1_full_run`` (the whole ``pushpose table1``, many minutes) runs only when asked.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import datetime as dt
 import json
+import math
 import os
 import platform
 import statistics
@@ -18,194 +32,534 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from numba import njit
-
-import pushpose
-from pushpose.analytic.friction import friction_data, friction_kernel
-from pushpose.analytic.model import build_model
-from pushpose.analytic.sensing import sense
-from pushpose.analytic.table import sense_with_table, table_for
-from pushpose.atomic import atomic_write_text
-from pushpose.geometry import EllipseShape, PolygonShape
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "reports" / "bench" / "results.json"
-
-#: The paper's timings on a Sparcstation 20, where they exist (s).
-PAPER = {
-    "friction_polygon_eval": 0.15,
-    "friction_ellipse_eval": 2.0,
-    "sense_direct": 65 * 3600 / 105,  # one frictional polygon test (65 h for 105 tests)
-    "table1_full_run": 1000 * 1.11 * 60 + 1000 * 1.51 * 60 + 200 * 5.06 * 60 + 65 * 3600,
-}
+OUT_DIR = ROOT / "reports" / "bench"
+OUT = OUT_DIR / "results.json"
+HISTORY = OUT_DIR / "history.jsonl"
 
 
-def stats(samples: list[float]) -> dict[str, float]:
-    q = np.percentile(samples, [25, 75])
+class CheckFailed(RuntimeError):
+    """A timed call returned a wrong answer."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """A bench case: ``setup()`` (untimed) returns the call to time and a ``check(result)``
+    that raises :class:`CheckFailed` on a wrong answer and returns a one-line description of
+    what it verified. ``per`` divides each sample (calls inside a compiled loop).
+    ``paper_s``: the paper's figure for the same job, s, where there is one."""
+
+    name: str
+    setup: Callable[[], tuple[Callable[[], Any], Callable[[Any], str]]]
+    runs: int
+    warmup: int = 1
+    per: int = 1
+    paper_s: float | None = None
+    optional: bool = False
+
+
+#: The registry, in run order.
+CASES: dict[str, Case] = {}
+
+
+def case(
+    name: str,
+    *,
+    runs: int,
+    warmup: int = 1,
+    per: int = 1,
+    paper_s: float | None = None,
+    optional: bool = False,
+):
+    """Register ``setup`` as bench case ``name`` (decorator)."""
+
+    def deco(setup):
+        if name in CASES:
+            raise ValueError(f"bench case {name!r} registered twice")
+        CASES[name] = Case(name, setup, runs, warmup, per, paper_s, optional)
+        return setup
+
+    return deco
+
+
+def stats(samples: list[float]) -> dict[str, Any]:
+    """Median, IQR (None below 4 samples: a spread of fewer is not a quartile), min, max (s)."""
+    iqr = None
+    if len(samples) >= 4:
+        q = np.percentile(samples, [25, 75])
+        iqr = float(q[1] - q[0])
     return {
         "median_s": statistics.median(samples),
-        "iqr_s": float(q[1] - q[0]),
+        "iqr_s": iqr,
         "min_s": min(samples),
         "max_s": max(samples),
         "runs": len(samples),
+        "samples_s": list(samples),
     }
 
 
-def repeat(fn, runs: int, warmup: int = 1) -> dict[str, float]:
-    for _ in range(warmup):
-        fn()
-    out = []
-    for _ in range(runs):
+def run_case(c: Case) -> dict[str, Any]:
+    fn, check = c.setup()
+    for _ in range(c.warmup):
+        check(fn())
+    samples = []
+    checked = ""
+    for _ in range(c.runs):
         t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return stats(out)
+        result = fn()
+        samples.append((time.perf_counter() - t0) / c.per)
+        checked = check(result)
+    out = stats(samples)
+    out["check"] = checked
+    if isinstance(result, dict) and "extra" in result:
+        out.update(result["extra"])
+    return out
 
 
-@njit(cache=True)
-def _friction_loop(kind, verts, pts, w, radius, gx, gw, vbx, vby, omega, n):
-    acc = 0.0
-    for i in range(n):
-        # vary the velocity field a little so nothing is hoisted out of the loop
-        f = friction_kernel(kind, verts, pts, w, radius, gx, gw, vbx + 1e-9 * i, vby, omega)
-        acc += f[2]
-    return acc
+# ---------------------------------------------------------------- shared inputs
 
 
-def friction_eval(shape) -> dict[str, float]:
-    """One friction-integral evaluation inside a compiled loop (rotation centre inside the
-    body: the near-field closed form / graded boundary rule, the costly branch)."""
-    d = friction_data(shape)
-    args = (d.kind, d.verts, d.area_pts, d.area_w, d.radius, d.gl_x, d.gl_w, 0.01, -0.004, 1.0)
-    n = 20000
-    _friction_loop(*args, 10)
-    res = repeat(lambda: _friction_loop(*args, n), runs=15)
-    return {k: (v / n if k.endswith("_s") else v) for k, v in res.items()}
+def triangle():
+    import pushpose
 
-
-def table1_peak_memory() -> dict[str, float]:
-    """The whole ``pushpose table1`` run in a fresh process: wall time, and the peak of the
-    summed resident memory of its whole process tree (client, scheduler, workers), sampled
-    every 50 ms."""
-    import psutil
-
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "pushpose.cli", "table1", "--out", tmp, "--quiet"]
-        t0 = time.perf_counter()
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        root = psutil.Process(proc.pid)
-        peak = 0
-        while proc.poll() is None:
-            try:
-                procs = [root, *root.children(recursive=True)]
-                peak = max(peak, sum(p.memory_info().rss for p in procs if p.is_running()))
-            except psutil.Error:
-                pass
-            time.sleep(0.05)
-        wall = time.perf_counter() - t0
-        if proc.returncode != 0:
-            raise RuntimeError("table1 failed")
-    return {
-        "median_s": wall,
-        "iqr_s": 0.0,
-        "min_s": wall,
-        "max_s": wall,
-        "runs": 1,
-        "peak_memory_mb": peak / 2**20,
-    }
-
-
-def triangle() -> pushpose.Scenario:
     sc = pushpose.load_scenario(ROOT / "scenarios" / "figure5-triangle.toml")
     return dataclasses.replace(sc, sweep=None).replace_value("start.s0", 0.08)
 
 
-def main() -> int:
-    results: dict[str, dict] = {}
-    hexagon = PolygonShape.from_listed(
+def _u_tolerance(sc, backend: str) -> float:
+    tol = dict(sc.tolerance)
+    own = tol.get(backend)
+    if isinstance(own, dict) and "u_max_deg" in own:
+        return float(own["u_max_deg"])
+    return float(tol["u_max_deg"])
+
+
+# ---------------------------------------------------------------- friction
+
+
+def _dense_torque(shape, vbx: float, vby: float, w: float, n: int = 1500) -> float:
+    """T = int (p x v) / |v| dA on an n x n midpoint grid over the shape's bounding box
+    (inside test by the shape's own outward normals: convex polygon or ellipse)."""
+    from pushpose.geometry import EllipseShape
+
+    if isinstance(shape, EllipseShape):
+        a, b = shape.a, shape.b
+        xs = (np.arange(n) + 0.5) / n * 2 * a - a
+        ys = (np.arange(n) + 0.5) / n * 2 * b - b
+        X, Y = np.meshgrid(xs, ys)
+        inside = (X / a) ** 2 + (Y / b) ** 2 <= 1.0
+        dA = (2 * a / n) * (2 * b / n)
+    else:
+        v = np.asarray(shape.vertices)
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        xs = lo[0] + (np.arange(n) + 0.5) / n * (hi[0] - lo[0])
+        ys = lo[1] + (np.arange(n) + 0.5) / n * (hi[1] - lo[1])
+        X, Y = np.meshgrid(xs, ys)
+        inside = np.ones_like(X, dtype=bool)
+        for k in range(len(v)):
+            p, q = v[k], v[(k + 1) % len(v)]
+            inside &= (q[0] - p[0]) * (Y - p[1]) - (q[1] - p[1]) * (X - p[0]) >= 0.0
+        dA = (hi[0] - lo[0]) / n * (hi[1] - lo[1]) / n
+    vx = vbx - w * Y
+    vy = vby + w * X
+    sp = np.hypot(vx, vy)
+    ok = inside & (sp > 0)
+    return float(np.sum((X * vy - Y * vx)[ok] / sp[ok]) * dA)
+
+
+#: Relative agreement of the compiled friction torque with the dense midpoint grid. The grid
+#: errs by O(h) at the boundary cells (h = 1/1500 of the box): on the hexagon and ellipse
+#: below the rotation centre the measured difference is under 1e-3 relative, so 5e-3 is
+#: a check that fails only on a wrong integral, not on the grid's own error.
+FRICTION_RTOL = 5e-3
+_N_FRICTION = 20000
+
+
+def _friction_case(shape_fn):
+    def setup():
+        from numba import njit
+
+        from pushpose.analytic.friction import friction_data, friction_kernel
+
+        @njit(cache=False)
+        def loop(kind, verts, pts, w, radius, gx, gw, vbx, vby, omega, n):
+            acc = 0.0
+            for i in range(n):
+                # vary the velocity field a little so nothing is hoisted out of the loop
+                f = friction_kernel(kind, verts, pts, w, radius, gx, gw, vbx + 1e-9 * i, vby, omega)
+                acc += f[2]
+            return acc
+
+        shape = shape_fn()
+        d = friction_data(shape)
+        # rotation centre inside the body: the near-field closed form, the costly branch
+        args = (d.kind, d.verts, d.area_pts, d.area_w, d.radius, d.gl_x, d.gl_w, 0.01, -0.004, 1.0)
+        loop(*args, 10)
+        ref = _dense_torque(shape, 0.01, -0.004, 1.0)
+
+        def check(acc: float) -> str:
+            mean = acc / _N_FRICTION
+            if not abs(mean - ref) <= FRICTION_RTOL * abs(ref):
+                raise CheckFailed(f"friction torque {mean:.6e} m^3, dense grid {ref:.6e} m^3")
+            return f"torque within {abs(mean / ref - 1):.1e} (rel) of a 1500^2 midpoint grid"
+
+        return (lambda: loop(*args, _N_FRICTION)), check
+
+    return setup
+
+
+def _hexagon():
+    from pushpose.geometry import PolygonShape
+
+    return PolygonShape.from_listed(
         np.array([[np.cos(k * np.pi / 3), np.sin(k * np.pi / 3)] for k in range(6)]) * 0.05
     )
-    results["friction_polygon_eval"] = friction_eval(hexagon)
-    results["friction_ellipse_eval"] = friction_eval(EllipseShape(0.06, 0.035))
+
+
+def _ellipse():
+    from pushpose.geometry import EllipseShape
+
+    return EllipseShape(0.06, 0.035)
+
+
+case("friction_polygon_eval", runs=15, per=_N_FRICTION, paper_s=0.15)(_friction_case(_hexagon))
+case("friction_ellipse_eval", runs=15, per=_N_FRICTION, paper_s=2.0)(_friction_case(_ellipse))
+
+
+# ---------------------------------------------------------------- pushes
+
+
+#: The default-accuracy push against one at rtol 1e-12: the analytic model's accuracy
+#: bound at its defaults is 1e-4 deg (tests/test_dynamics.py asserts it).
+PUSH_U_TOL_DEG = 1e-4
+
+
+@case("push_analytic", runs=20, warmup=2)
+def _push_analytic():
+    import pushpose
 
     sc = triangle()
-    backends = {name: pushpose.make_backend(name) for name in ("analytic", "mujoco", "pymunk")}
-    results["push_analytic"] = repeat(lambda: backends["analytic"].run(sc), runs=20, warmup=2)
-    results["push_mujoco"] = repeat(lambda: backends["mujoco"].run(sc), runs=10)
-    results["push_pymunk"] = repeat(lambda: backends["pymunk"].run(sc), runs=10)
+    backend = pushpose.make_backend("analytic")
+    ref = pushpose.make_backend("analytic", rtol=1e-12, atol=1e-14).run(sc)
 
-    # sensing: one frictional polygon query, direct and from a warm table
+    def check(traj) -> str:
+        du = float(np.nanmax(np.abs(np.asarray(traj.u) - np.asarray(ref.u))))
+        if not du <= PUSH_U_TOL_DEG:
+            raise CheckFailed(f"push_analytic: u differs by {du:.3g} deg from the rtol 1e-12 push")
+        return f"u within {du:.1e} deg of an rtol 1e-12 push"
+
+    return (lambda: backend.run(sc)), check
+
+
+def _engine_case(name: str):
+    def setup():
+        import pushpose
+        from pushpose.studies.compare import agreement
+
+        sc = triangle()
+        backend = pushpose.make_backend(name)
+        ref = pushpose.simulate(sc, "analytic").to_dataframe()
+        tol = _u_tolerance(sc, name)
+
+        def check(traj) -> str:
+            u = agreement(ref, traj.to_dataframe())["u_max_deg"]
+            if not u <= tol:
+                raise CheckFailed(f"push_{name}: u_max {u:.3g} deg against analytic, tolerance {tol:g}")
+            return f"u_max {u:.3f} deg against analytic (tolerance {tol:g})"
+
+        return (lambda: backend.run(sc)), check
+
+    return setup
+
+
+case("push_mujoco", runs=10)(_engine_case("mujoco"))
+case("push_pymunk", runs=10)(_engine_case("pymunk"))
+
+
+# ---------------------------------------------------------------- sensing
+
+
+def _sensing_query():
+    import pushpose
+
+    sc = triangle()
     truth = pushpose.simulate(sc, "analytic")
     i1, i2 = len(truth) // 2, len(truth) - 1
     contacts = [(float(truth.t[i1]), float(truth.u[i1])), (float(truth.t[i2]), float(truth.u[i2]))]
-    results["sense_direct"] = repeat(lambda: sense(sc, contacts), runs=10)
-    with tempfile.TemporaryDirectory() as tmp:
-        os.environ["PUSHPOSE_CACHE"] = tmp
-        model = build_model(sc)
-        results["table_build"] = repeat(lambda: table_for(model, cache=False), runs=5)
-        table = table_for(model)
-        results["sense_table"] = repeat(
-            lambda: sense_with_table(sc, contacts, table=table), runs=20, warmup=2
+    return sc, contacts
+
+
+def _sense_check(sc, label: str):
+    from pushpose.analytic.sensing import POSE_TOLERANCE_M
+
+    s0 = sc.start.s0
+
+    def check(res) -> str:
+        if res.status != "unique" or abs(res.candidates[0].s0 - s0) > POSE_TOLERANCE_M:
+            got = [round(c.s0, 6) for c in res.candidates]
+            raise CheckFailed(f"{label}: {res.status} {got}, the push started at s0 = {s0}")
+        return f"unique s0 within {abs(res.candidates[0].s0 - s0):.1e} m of the true start"
+
+    return check
+
+
+@case("sense_direct", runs=10, paper_s=65 * 3600 / 105)  # one frictional polygon test (65 h / 105)
+def _sense_direct():
+    from pushpose.analytic.sensing import sense
+
+    sc, contacts = _sensing_query()
+    return (lambda: sense(sc, contacts)), _sense_check(sc, "sense_direct")
+
+
+@case("table_build", runs=5)
+def _table_build():
+    from pushpose.analytic.model import build_model
+    from pushpose.analytic.sensing import sense_model
+    from pushpose.analytic.table import table_for
+
+    sc, contacts = _sensing_query()
+    model = build_model(sc)
+    internal = [(t, float(model.finger.u_internal(u))) for t, u in contacts]
+    check_answer = _sense_check(sc, "table_build")
+
+    def check(table) -> str:
+        return "the built table senses: " + check_answer(sense_model(model, internal, table=table))
+
+    return (lambda: table_for(model, cache=False)), check
+
+
+@case("sense_table", runs=20, warmup=2)
+def _sense_table():
+    from pushpose.analytic.model import build_model
+    from pushpose.analytic.table import sense_with_table, table_for
+
+    sc, contacts = _sensing_query()
+    tmp = tempfile.mkdtemp(prefix="pushpose-bench-")
+    os.environ["PUSHPOSE_CACHE"] = tmp
+    table = table_for(build_model(sc))
+    return (lambda: sense_with_table(sc, contacts, table=table)), _sense_check(sc, "sense_table")
+
+
+# ---------------------------------------------------------------- cold starts
+
+
+@case("cold_start_simulate", runs=5)
+def _cold_simulate():
+    import pushpose
+
+    sc_path = ROOT / "scenarios" / "hexagon.toml"
+    ref = pushpose.simulate(pushpose.load_scenario(sc_path), "analytic")
+    out = Path(tempfile.mkdtemp(prefix="pushpose-bench-")) / "o.csv"
+    cmd = [sys.executable, "-m", "pushpose.cli", "simulate", str(sc_path), "--out", str(out), "--quiet"]
+
+    def run():
+        out.unlink(missing_ok=True)
+        subprocess.run(cmd, check=True)
+        return out
+
+    def check(path: Path) -> str:
+        import csv
+
+        with path.open() as fh:
+            rows = list(csv.DictReader(fh))
+        du = abs(float(rows[-1]["u"]) - float(ref.u[-1]))
+        if len(rows) != len(ref) or not du <= 1e-9:
+            raise CheckFailed(f"cold_start_simulate: {len(rows)} rows, final u off by {du:.3g} deg")
+        return f"{len(rows)} rows, final u equal to the in-process push ({du:.0e} deg)"
+
+    return run, check
+
+
+@case("cold_start_import", runs=5)
+def _cold_import():
+    cmd = [sys.executable, "-c", "import pushpose; print(pushpose.__version__)"]
+
+    def check(proc) -> str:
+        import pushpose
+
+        if proc.stdout.strip() != pushpose.__version__:
+            raise CheckFailed(f"cold_start_import printed {proc.stdout!r}")
+        return "imported, version printed"
+
+    return (lambda: subprocess.run(cmd, check=True, capture_output=True, text=True)), check
+
+
+# ---------------------------------------------------------------- Table 1
+
+#: The small seeded Table 1 the bench times: the same rows and bounds as tests/test_table1.py
+#: (see there for why these bounds).
+TABLE1_SMALL = {"ellipse-ellipse": 6, "line-ellipse": 6, "ellipse-polygon": 6, "polygon-friction": 3}
+TABLE1_SMALL_SEED = 0
+
+
+def _table1_check(table) -> str:
+    sys.path.insert(0, str(ROOT / "tests"))
+    from table1_expected import check_small_table1
+
+    check_small_table1(table)
+    ratios = ", ".join(f"{r['type']} {r['successes']}/{r['tests']}" for _, r in table.iterrows())
+    return f"success ratios within the documented bounds: {ratios}"
+
+
+@case("table1_small", runs=3)
+def _table1_small():
+    from pushpose.studies.table1 import run_table1
+
+    def run():
+        with tempfile.TemporaryDirectory() as tmp:
+            return run_table1(tmp, seed=TABLE1_SMALL_SEED, counts=TABLE1_SMALL, workers=2, progress=False)
+
+    def check(table) -> str:
+        try:
+            return _table1_check(table)
+        except AssertionError as exc:
+            raise CheckFailed(f"table1_small: {exc}") from exc
+
+    return run, check
+
+
+@case(
+    "table1_full_run",
+    runs=1,
+    warmup=0,
+    optional=True,
+    paper_s=1000 * 1.11 * 60 + 1000 * 1.51 * 60 + 200 * 5.06 * 60 + 65 * 3600,
+)
+def _table1_full():
+    """The whole ``pushpose table1`` (paper rows only, as the paper ran) in a fresh process:
+    wall time, and the peak of the summed resident memory of its process tree (client,
+    scheduler, workers), sampled every 50 ms."""
+    import pandas as pd
+    import psutil
+
+    from pushpose.analytic.generators import ROWS
+
+    def run():
+        with tempfile.TemporaryDirectory() as tmp:
+            cmd = [sys.executable, "-m", "pushpose.cli", "table1", "--out", tmp, "--quiet"]
+            for row, spec in ROWS.items():
+                cmd += ["--tests", f"{row}={spec[3]}"]
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            root = psutil.Process(proc.pid)
+            peak = 0
+            while proc.poll() is None:
+                try:
+                    procs = [root, *root.children(recursive=True)]
+                    peak = max(peak, sum(p.memory_info().rss for p in procs if p.is_running()))
+                except psutil.Error:
+                    pass
+                time.sleep(0.05)
+            if proc.returncode != 0:
+                raise RuntimeError("table1 failed")
+            table = pd.read_csv(Path(tmp) / "table1.csv")
+        return {"table": table, "extra": {"peak_memory_mb": peak / 2**20}}
+
+    def check(result) -> str:
+        bad = result["table"][result["table"]["success_ratio"] < 0.8]
+        if len(bad):
+            raise CheckFailed(f"table1_full_run: success ratio below 0.8 on {list(bad['type'])}")
+        return "every row's success ratio >= 0.8 (the paper's lowest is 0.895)"
+
+    return run, check
+
+
+# ---------------------------------------------------------------- driver
+
+
+def _commit() -> str:
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
         )
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
 
-    # cold starts in fresh processes (compile caches warm, as after the first run)
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "o.csv"
-        cmd = [
-            sys.executable,
-            "-m",
-            "pushpose.cli",
-            "simulate",
-            str(ROOT / "scenarios" / "hexagon.toml"),
-            "--out",
-            str(out),
-            "--quiet",
-        ]
-        results["cold_start_simulate"] = repeat(lambda: subprocess.run(cmd, check=True), runs=5)
-        imp = [sys.executable, "-c", "import pushpose"]
-        results["cold_start_import"] = repeat(lambda: subprocess.run(imp, check=True), runs=5)
 
-    if "--no-table1" not in sys.argv:
-        results["table1_full_run"] = table1_peak_memory()
-
+def ratios(results: dict[str, dict]) -> dict[str, float]:
     med = {k: v["median_s"] for k, v in results.items()}
-    ratios = {
-        "mujoco_over_analytic": med["push_mujoco"] / med["push_analytic"],
-        "pymunk_over_analytic": med["push_pymunk"] / med["push_analytic"],
-        "sense_direct_over_table": med["sense_direct"] / med["sense_table"],
+    pairs = {
+        "mujoco_over_analytic": ("push_mujoco", "push_analytic"),
+        "pymunk_over_analytic": ("push_pymunk", "push_analytic"),
+        "sense_direct_over_table": ("sense_direct", "sense_table"),
     }
+    return {k: med[a] / med[b] for k, (a, b) in pairs.items() if a in med and b in med}
+
+
+def main(argv: list[str] | None = None) -> int:
+    import pushpose
+    from pushpose.atomic import atomic_write_text
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="+", metavar="NAME", help="run only these cases")
+    ap.add_argument("--skip", nargs="+", metavar="NAME", default=[], help="skip these cases")
+    ap.add_argument("--table1-full", action="store_true", help="also time the whole pushpose table1")
+    ap.add_argument("--no-table1", action="store_true", help="skip the Table 1 cases")
+    args = ap.parse_args(argv)
+    names = args.only or [
+        n for n, c in CASES.items() if not c.optional or (n == "table1_full_run" and args.table1_full)
+    ]
+    unknown = [n for n in [*names, *args.skip] if n not in CASES]
+    if unknown:
+        print(f"bench: unknown case(s) {', '.join(unknown)} (known: {', '.join(CASES)})", file=sys.stderr)
+        return 2
+    names = [n for n in names if n not in args.skip and not (args.no_table1 and n.startswith("table1"))]
+
+    started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+    results: dict[str, dict] = {}
+    for name in names:
+        try:
+            results[name] = run_case(CASES[name])
+        except CheckFailed as exc:
+            print(f"bench: check failed, nothing written: {exc}", file=sys.stderr)
+            return 1
+        r = results[name]
+        print(f"{name:<24}{_fmt(r['median_s']):>12}{_fmt(r['iqr_s']):>11}  {r['check']}", flush=True)
+
     payload = {
+        "started": started,
+        "commit": _commit(),
+        "command": " ".join(["python", "benchmarks/bench.py", *(argv if argv is not None else sys.argv[1:])]),
         "results": results,
-        "ratios": ratios,
-        "paper_s": PAPER,
+        "ratios": ratios(results),
+        "paper_s": {n: CASES[n].paper_s for n in results if CASES[n].paper_s is not None},
         "machine": {
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
             "python": sys.version.split()[0],
         },
         "pushpose": pushpose.__version__,
-        **results,
     }
-    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT_DIR.mkdir(parents=True, exist_ok=True)
+    line = json.dumps(payload) + "\n"
+    with HISTORY.open("a", encoding="utf-8") as fh:
+        fh.write(line)
+        fh.flush()
+        os.fsync(fh.fileno())
     atomic_write_text(OUT, json.dumps(payload, indent=1) + "\n")
-
-    print(f"{'benchmark':<24}{'median':>12}{'IQR':>11}{'paper':>11}{'paper/ours':>12}")
-    for key, r in results.items():
-        paper = PAPER.get(key)
-        p = f"{paper:>10.3g}s" if paper else f"{'':>11}"
-        ratio = f"{paper / r['median_s']:>11.3g}x" if paper else ""
-        mem = f"   peak memory {r['peak_memory_mb']:.0f} MB" if "peak_memory_mb" in r else ""
-        print(f"{key:<24}{_fmt(r['median_s']):>12}{_fmt(r['iqr_s']):>11}{p}{ratio}{mem}")
-    for key, value in ratios.items():
+    for key, value in payload["ratios"].items():
         print(f"{key:<24}{value:>11.1f}x")
-    print(f"-> {OUT}")
+    print(f"-> {OUT} (and a line in {HISTORY.name})")
     return 0
 
 
-def _fmt(seconds: float) -> str:
+def _fmt(seconds: float | None) -> str:
+    if seconds is None or (isinstance(seconds, float) and math.isnan(seconds)):
+        return "-"
     if seconds < 1e-3:
         return f"{seconds * 1e6:.2f} us"
     if seconds < 1:
