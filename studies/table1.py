@@ -453,6 +453,7 @@ def run_table1(
     counts = counts or default_counts()
     for row in counts:
         parse_row(row)
+    commit = _commit()  # the code that runs, before anything can change it
     out = output_folder(out, "results")
     paths = {row: out / "results" / f"{row}-seed{seed}.jsonl" for row in counts}
     results = {row: _read_done(paths[row]) for row in counts}
@@ -488,7 +489,6 @@ def run_table1(
     wall = time.perf_counter() - t0
     table = summarise(results, counts)
     reasons = rejection_reasons(results, counts)
-    commit = _commit()
     command = _command(out, seed, counts)
     summary = {
         "seed": seed,
