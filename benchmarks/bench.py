@@ -175,10 +175,10 @@ def _dense_torque(shape, vbx: float, vby: float, w: float, n: int = 1500) -> flo
 
 
 #: Relative agreement of the compiled friction torque with the dense midpoint grid. The grid
-#: errs by O(h) at the boundary cells (h = 1/1500 of the box): on the hexagon and ellipse
-#: below the rotation centre the measured difference is under 1e-3 relative, so 5e-3 is
-#: a check that fails only on a wrong integral, not on the grid's own error.
-FRICTION_RTOL = 5e-3
+#: errs by O(h) in the boundary cells and near the rotation centre (h = 1/1500 of the box);
+#: measured 7e-5 (hexagon) and 1e-4 (ellipse), so 1e-3 (ten times the worst) fails only on
+#: a wrong integral, not on the grid's own error.
+FRICTION_RTOL = 1e-3
 _N_FRICTION = 20000
 
 
@@ -393,34 +393,34 @@ def _cold_import():
 
 # ---------------------------------------------------------------- Table 1
 
-#: The small seeded Table 1 the bench times: the same rows and bounds as tests/test_table1.py
-#: (see there for why these bounds).
-TABLE1_SMALL = {"ellipse-ellipse": 6, "line-ellipse": 6, "ellipse-polygon": 6, "polygon-friction": 3}
-TABLE1_SMALL_SEED = 0
 
-
-def _table1_check(table) -> str:
+def _expected():
+    """tests/table1_expected.py: the small Table 1's rows and the bounds its ratios obey."""
     sys.path.insert(0, str(ROOT / "tests"))
-    from table1_expected import check_small_table1
+    import table1_expected
 
-    check_small_table1(table)
-    ratios = ", ".join(f"{r['type']} {r['successes']}/{r['tests']}" for _, r in table.iterrows())
-    return f"success ratios within the documented bounds: {ratios}"
+    return table1_expected
 
 
 @case("table1_small", runs=3)
 def _table1_small():
     from pushpose.studies.table1 import run_table1
 
+    expected = _expected()
+
     def run():
         with tempfile.TemporaryDirectory() as tmp:
-            return run_table1(tmp, seed=TABLE1_SMALL_SEED, counts=TABLE1_SMALL, workers=2, progress=False)
+            return run_table1(
+                tmp, seed=expected.SMALL_SEED, counts=expected.SMALL_COUNTS, workers=2, progress=False
+            )
 
     def check(table) -> str:
         try:
-            return _table1_check(table)
+            expected.check_small_table1(table)
         except AssertionError as exc:
             raise CheckFailed(f"table1_small: {exc}") from exc
+        ratios = ", ".join(f"{r['type']} {r['successes']}/{r['tests']}" for _, r in table.iterrows())
+        return f"ratios within tests/table1_expected.py's bounds: {ratios}"
 
     return run, check
 
@@ -509,6 +509,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip", nargs="+", metavar="NAME", default=[], help="skip these cases")
     ap.add_argument("--table1-full", action="store_true", help="also time the whole pushpose table1")
     ap.add_argument("--no-table1", action="store_true", help="skip the Table 1 cases")
+    ap.add_argument("--out", type=Path, default=OUT_DIR, help="folder of results.json and history.jsonl")
     args = ap.parse_args(argv)
     names = args.only or [
         n for n, c in CASES.items() if not c.optional or (n == "table1_full_run" and args.table1_full)
@@ -544,16 +545,16 @@ def main(argv: list[str] | None = None) -> int:
         },
         "pushpose": pushpose.__version__,
     }
-    OUT_DIR.mkdir(parents=True, exist_ok=True)
+    args.out.mkdir(parents=True, exist_ok=True)
     line = json.dumps(payload) + "\n"
-    with HISTORY.open("a", encoding="utf-8") as fh:
+    with (args.out / HISTORY.name).open("a", encoding="utf-8") as fh:
         fh.write(line)
         fh.flush()
         os.fsync(fh.fileno())
-    atomic_write_text(OUT, json.dumps(payload, indent=1) + "\n")
+    atomic_write_text(args.out / OUT.name, json.dumps(payload, indent=1) + "\n")
     for key, value in payload["ratios"].items():
         print(f"{key:<24}{value:>11.1f}x")
-    print(f"-> {OUT} (and a line in {HISTORY.name})")
+    print(f"-> {args.out / OUT.name} (and a line in {HISTORY.name})")
     return 0
 
 

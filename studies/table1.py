@@ -66,7 +66,8 @@ class Setting:
     ``data_atol``; the sensing's consistency tolerance ``tolerance_deg`` (deg) or
     ``tolerance_m`` (m, line finger); Gaussian noise ``noise_deg`` (deg, standard deviation)
     added to every sensed contact; ``line`` whether it applies to a line finger (angular
-    noise does not: a line finger senses a position)."""
+    noise does not: a line finger senses a position); ``tests`` the default counts where
+    they are below the paper's."""
 
     data_rtol: float
     data_atol: float
@@ -75,6 +76,8 @@ class Setting:
     noise_deg: float
     label: str
     line: bool = True
+    #: default tests per type when fewer than the paper's (type -> count; others: paper's)
+    tests: tuple[tuple[str, int], ...] = ()
 
     def tolerances(self) -> tuple[float, float]:
         """(deg, m): the sensing's defaults where this setting gives None."""
@@ -84,24 +87,57 @@ class Setting:
         return deg, DEFAULT_TOLERANCE_M if self.tolerance_m is None else self.tolerance_m
 
 
+#: Default counts of the noisy rows: 200 tests of each frictionless type and 50 frictional
+#: ones (the frictional noisy tests are the slowest; the paper's counts for all four noisy
+#: settings would take longer than every other row together).
+_NOISY_TESTS = (("ellipse-ellipse", 200), ("ellipse-polygon", 200), ("polygon-friction", 50))
+
 #: Row settings: "" is the paper's (the row is named by its type alone); the others make
 #: rows "TYPE+NAME".
 SETTINGS: dict[str, Setting] = {
     "": Setting(1e-8, 1e-10, TOLERANCE_DEG, TOLERANCE_LINE_M, 0.0, "same model and solver, noise-free"),
     "rtol1e-12": Setting(1e-12, 1e-14, None, None, 0.0, "data at rtol 1e-12, default tolerance, noise-free"),
     "rtol1e-12-noise0.5deg": Setting(
-        1e-12, 1e-14, None, None, 0.5, "data at rtol 1e-12, default tolerance, noise 0.5 deg", line=False
+        1e-12,
+        1e-14,
+        None,
+        None,
+        0.5,
+        "data at rtol 1e-12, default tolerance, noise 0.5 deg",
+        line=False,
+        tests=_NOISY_TESTS,
     ),
     "rtol1e-12-noise1deg": Setting(
-        1e-12, 1e-14, None, None, 1.0, "data at rtol 1e-12, default tolerance, noise 1 deg", line=False
+        1e-12,
+        1e-14,
+        None,
+        None,
+        1.0,
+        "data at rtol 1e-12, default tolerance, noise 1 deg",
+        line=False,
+        tests=_NOISY_TESTS,
     ),
     # the same noise, sensed at a tolerance of 3 sigma (the default one rejects nearly every
     # noisy reading): how often the noisy data still single out the true pose
     "rtol1e-12-noise0.5deg-tol1.5deg": Setting(
-        1e-12, 1e-14, 1.5, None, 0.5, "data at rtol 1e-12, noise 0.5 deg, tolerance 1.5 deg", line=False
+        1e-12,
+        1e-14,
+        1.5,
+        None,
+        0.5,
+        "data at rtol 1e-12, noise 0.5 deg, tolerance 1.5 deg",
+        line=False,
+        tests=_NOISY_TESTS,
     ),
     "rtol1e-12-noise1deg-tol3deg": Setting(
-        1e-12, 1e-14, 3.0, None, 1.0, "data at rtol 1e-12, noise 1 deg, tolerance 3 deg", line=False
+        1e-12,
+        1e-14,
+        3.0,
+        None,
+        1.0,
+        "data at rtol 1e-12, noise 1 deg, tolerance 3 deg",
+        line=False,
+        tests=_NOISY_TESTS,
     ),
 }
 
@@ -123,7 +159,8 @@ def parse_row(row: str) -> tuple[str, str]:
 
 
 def default_counts() -> dict[str, int]:
-    """Every type at the paper's count, under every setting that applies to it."""
+    """Every type under every setting that applies to it, at the paper's count (or the
+    setting's smaller ``tests``)."""
     from pushpose.analytic.generators import ROWS
 
     out: dict[str, int] = {}
@@ -131,7 +168,7 @@ def default_counts() -> dict[str, int]:
         for kind, row in ROWS.items():
             if row[0] == "line" and not spec.line:
                 continue
-            out[kind + (f"+{setting}" if setting else "")] = row[3]
+            out[kind + (f"+{setting}" if setting else "")] = dict(spec.tests).get(kind, row[3])
     return out
 
 
@@ -382,8 +419,10 @@ def _markdown(
         f"tolerance of {TOLERANCE_DEG:g} deg ({TOLERANCE_LINE_M:g} m for the line finger). Rows "
         "`TYPE+rtol1e-12` sense the same draws from data integrated at rtol 1e-12 (atol 1e-14), "
         "at the sensing's default tolerance; rows `+noise` add Gaussian noise of the given standard "
-        "deviation to every sensed contact (u0, u(T/2), u(T)). Angular noise does not apply to the "
-        "line finger (it senses a position), so line-ellipse has no noisy rows.",
+        "deviation to every sensed contact (u0, u(T/2), u(T)), sensed at the default tolerance or, "
+        "in rows ending `-tolXdeg`, at 3 sigma; the noisy rows run fewer tests than the paper's "
+        "(see *tests*). Angular noise does not apply to the line finger (it senses a position), so "
+        "line-ellipse has no noisy rows.",
         "",
         "| type | setting | data rtol | tolerance | noise σ | tests | draws | rejected | successes "
         "| ratio | time/test | ambiguous | not found | numerical "
