@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.pushpose-installed
 
-.PHONY: venv demo test lint bench gate gate-baseline clean
+.PHONY: venv demo test lint bench gate gate-baseline clean docs-figures agreement
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -37,5 +37,14 @@ gate-baseline: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
 
+# the measured figures in README.md and docs/*.md, rendered from the committed results files
+# (reports/bench/results.json, reports/table1/table1.json, reports/agreement/summary.json)
+docs-figures: $(STAMP)
+	$(BIN)/python benchmarks/docs_figures.py
+
+# each engine's agreement on the bundled sweeps -> reports/agreement/summary.json
+agreement: $(STAMP)
+	$(BIN)/python benchmarks/agreement.py
+
 clean:
-	rm -rf $(VENV) reports/figure5 reports/bench .pytest_cache
+	rm -rf $(VENV) reports/figure5 .pytest_cache

@@ -64,7 +64,7 @@ The naive recipes, kept so the harness can show why they are wrong (engines.md):
 * ``"pivots"``: N PivotJoints to the static body at the support points, ``max_bias = 0``,
   ``max_force = w_i mu m g``. Chipmunk clamps each joint's impulse after solving it with
   its effective-mass matrix K, so friction points along ``-K^-1 v`` rather than ``-v``:
-  about 5.5 deg off on the Figure 5 triangle, whatever N, iterations or dt.
+  off on the Figure 5 triangle whatever N, iterations or dt (``pushpose convergence``).
 * ``"pivot_gear"``: one PivotJoint (``max_force = mu m g``) and one GearJoint
   (``max_force = mu m g (1/A) int |p| dA``, the torque of uniform pressure about the
   centroid, :func:`torque_bound`) limit force and torque independently: the pushed
@@ -116,13 +116,10 @@ Failure detection (:class:`~pushpose.errors.BackendError`)
   the object turning away on a frictionless plane) is a legitimate ``contact_lost`` event, as
   is the finger catching the object again later.
 
-Measurements behind the defaults (Figure 5 triangle, s0 = 0.03, 0.05, 0.08, 0.14, 0.26 m,
-against a DOP853 solution with the same support points; see the tests): the error is first
-order in dt, max |theta error| over the push 0.003-0.012 deg at dt = 5e-4 s and half that at
-2.5e-4 s (0.02-0.19 deg with ``coupling = "none"``); the support-point error is about 1/N:
-0.39-0.46 / 0.12 / 0.024 deg for N = 75 / 243 / 972 realised points against a 4096-point
-solution. So dt = 5e-4 s and support_points = 1024 (the kernel's cost hardly grows with N):
-about 0.13 s of wall time per 1 s push, 12 s for the 61-sample Figure 5 sweep.
+Behind the defaults (Figure 5 triangle against a DOP853 solution with the same support
+points; see the tests and ``pushpose convergence``): the error is first order in dt and
+about 1/N in the support points, and the kernel's cost hardly grows with N, so dt = 5e-4 s
+and support_points = 1024. Wall time per push: ``push_pymunk`` in docs/performance.md.
 """
 
 from __future__ import annotations

@@ -18,23 +18,15 @@ analytic backend (exact uniform-pressure Coulomb friction):
 
 A failed push (:class:`~pushpose.errors.BackendError`) is a row with ``status = "failed"``
 and its kind and message, never an exception. The base configuration is each engine's
-defaults, except that pymunk ``pivots`` uses N = 256 (its cost grows with N, about 1.7 s
-per 1 s push at N = 1024, and its error does not depend on N).
+defaults, except that pymunk ``pivots`` uses N = 256 (its cost grows with N and its error
+does not depend on N).
 
 Output, each file written atomically: ``convergence.csv`` (one row per push and sweep),
 ``convergence.md`` (the table of worst-over-samples errors and mean wall time per
 configuration) and ``convergence.png`` (log-log error against N and against dt, one line
 per engine and recipe, with wall time per push in a second row of panels).
 
-Measured with the defaults (5 samples, 1 s pushes, 165 pushes in 60 s on 2 shared cores;
-worst sample, max |du| against the analytic backend): the default recipes fall as 1/N,
-2.8-2.9 deg at N = 12, 0.13 at 243, 0.03 at 972 for both engines and 0.009 at 4107 for
-pymunk; the naive ones do not, pymunk pivots 13.9 -> 12.9 deg (median over samples 6.2)
-and MuJoCo spheres 61 -> 67 deg. Along dt (0.25-5 ms) the default recipes' analytic error
-stays at the quadrature's (pymunk 0.03-0.10, MuJoCo feet 0.13-0.14 deg), while the error
-against the finest dt is first order (pymunk 0.11 deg at 5 ms to 0.006 at 0.5 ms). Wall
-time per push: pymunk implicit 0.08-0.29 s over N = 12-4107, pivots 0.08-1.75 s over
-12-972, MuJoCo feet 0.06-2.65 s and spheres 0.05-0.48 s over 12-972.
+The figures are the output's: ``pushpose convergence`` writes them, and none is typed here.
 """
 
 from __future__ import annotations
