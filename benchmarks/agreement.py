@@ -99,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--from", dest="run_dir", type=Path, help="summarise this finished pushpose run")
     ap.add_argument("--workers", type=int, default=None, help="pushpose run --workers")
     args = ap.parse_args(argv)
+    commit = _commit()  # the code that runs, before anything can change it
     files = [str(ROOT / "scenarios" / f"{s}.toml") for s in SCENARIOS]
     command = "python benchmarks/agreement.py" + (f" --from {args.run_dir}" if args.run_dir else "")
     with tempfile.TemporaryDirectory() as tmp:
@@ -115,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         if not metrics.exists():
             print(f"agreement: {metrics}: no metrics.csv (not a pushpose run folder)", file=sys.stderr)
             return 2
-        summary = {"commit": _commit(), "command": command, "engines": ENGINES, **summarise(metrics)}
+        summary = {"commit": commit, "command": command, "engines": ENGINES, **summarise(metrics)}
     OUT.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(OUT, json.dumps(summary, indent=1) + "\n")
     print(f"-> {OUT}")

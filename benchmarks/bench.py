@@ -521,6 +521,7 @@ def main(argv: list[str] | None = None) -> int:
     names = [n for n in names if n not in args.skip and not (args.no_table1 and n.startswith("table1"))]
 
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+    commit = _commit()  # the code that runs, before anything can change it
     results: dict[str, dict] = {}
     for name in names:
         try:
@@ -533,7 +534,7 @@ def main(argv: list[str] | None = None) -> int:
 
     payload = {
         "started": started,
-        "commit": _commit(),
+        "commit": commit,
         "command": " ".join(["python", "benchmarks/bench.py", *(argv if argv is not None else sys.argv[1:])]),
         "results": results,
         "ratios": ratios(results),
