@@ -9,7 +9,8 @@ non-sensitive samples, failed samples (status not ``ok``, listed), worst and med
 worst ``u_max_deg`` over every sample that ran (sensitive ones included). The summary names
 the commit and the command. Written atomically.
 
-Usage: ``python benchmarks/agreement.py [--from RUN_DIR] [--workers N]``.
+Usage: ``python benchmarks/agreement.py [--from RUN_DIR | --work DIR] [--scenarios NAME ...]
+[--workers N]``.
 """
 
 from __future__ import annotations
@@ -93,30 +94,55 @@ def summarise(metrics_csv: Path) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import pandas as pd
+
     from pushpose.atomic import atomic_write_text
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--from", dest="run_dir", type=Path, help="summarise this finished pushpose run")
+    ap.add_argument(
+        "--work",
+        type=Path,
+        default=None,
+        help="run each scenario into WORK/SCENARIO (kept, so an interrupted run resumes); "
+        "default: a temporary folder",
+    )
+    ap.add_argument("--scenarios", nargs="+", default=SCENARIOS, help="bundled scenario names")
     ap.add_argument("--workers", type=int, default=None, help="pushpose run --workers")
     args = ap.parse_args(argv)
+    unknown = [s for s in args.scenarios if not (ROOT / "scenarios" / f"{s}.toml").exists()]
+    if unknown:
+        print(f"agreement: unknown scenario(s) {', '.join(unknown)}", file=sys.stderr)
+        return 2
     commit = _commit()  # the code that runs, before anything can change it
-    files = [str(ROOT / "scenarios" / f"{s}.toml") for s in SCENARIOS]
-    command = "python benchmarks/agreement.py" + (f" --from {args.run_dir}" if args.run_dir else "")
+    command = "python benchmarks/agreement.py"
+    if args.run_dir:
+        command += f" --from {args.run_dir}"
+    elif args.scenarios != SCENARIOS:
+        command += " --scenarios " + " ".join(args.scenarios)
     with tempfile.TemporaryDirectory() as tmp:
-        run_dir = args.run_dir or Path(tmp)
-        if args.run_dir is None:
-            cmd = [sys.executable, "-m", "pushpose.cli", "run", *files]
-            for backend in ["analytic", *ENGINES]:
-                cmd += ["--backend", backend]
-            cmd += ["--out", str(run_dir), "--no-report", "--quiet"]
-            if args.workers:
-                cmd += ["--workers", str(args.workers)]
-            subprocess.run(cmd, check=True)
-        metrics = run_dir / "metrics.csv"
-        if not metrics.exists():
-            print(f"agreement: {metrics}: no metrics.csv (not a pushpose run folder)", file=sys.stderr)
+        if args.run_dir is not None:
+            metrics_files = [args.run_dir / "metrics.csv"]
+        else:
+            work = args.work or Path(tmp)
+            metrics_files = []
+            for name in args.scenarios:
+                out = work / name
+                cmd = [sys.executable, "-m", "pushpose.cli", "run", str(ROOT / "scenarios" / f"{name}.toml")]
+                for backend in ["analytic", *ENGINES]:
+                    cmd += ["--backend", backend]
+                cmd += ["--out", str(out), "--no-report", "--quiet"]
+                if args.workers:
+                    cmd += ["--workers", str(args.workers)]
+                subprocess.run(cmd, check=True)
+                metrics_files.append(out / "metrics.csv")
+        missing = [str(m) for m in metrics_files if not m.exists()]
+        if missing:
+            print(f"agreement: {missing[0]}: no metrics.csv (not a pushpose run folder)", file=sys.stderr)
             return 2
-        summary = {"commit": commit, "command": command, "engines": ENGINES, **summarise(metrics)}
+        joined = Path(tmp) / "metrics.csv"
+        pd.concat([pd.read_csv(m) for m in metrics_files], ignore_index=True).to_csv(joined, index=False)
+        summary = {"commit": commit, "command": command, "engines": ENGINES, **summarise(joined)}
     OUT.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(OUT, json.dumps(summary, indent=1) + "\n")
     print(f"-> {OUT}")

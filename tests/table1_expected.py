@@ -9,6 +9,10 @@ The bounds, row by row (``table`` is :func:`pushpose.studies.table1.summarise`'s
   so *not found* and *numerical* must both be 0: the only allowed failure is an ambiguous
   test, a property of the draw (two poses that fit). The paper's rows were 89.5-97.8 %
   successes; a small run allows at most one ambiguous test per row (seed 0 measured none).
+  A noise-free *not found* is a root the sensing's scan missed: the committed full run
+  (reports/table1) has four, each a start within 1.2 mm of a polygon vertex or of the
+  ellipse's s = 0 (seed 0: ellipse-ellipse 460, ellipse-polygon 45 and 101,
+  polygon-friction 10), the scan gap issue 11 names; the small run's tests are not among them.
 * Noisy rows at the default tolerance (0.05 deg) with sigma = 0.5 deg: the true pose fits
   only if the noise on u(T/2) and u(T), less what the first contact's root absorbs, stays
   within 0.05 deg, each about P(|N(0, 0.5)| < 0.05) = 0.08, both about 0.6 %: at most one

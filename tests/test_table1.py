@@ -100,3 +100,16 @@ def test_check_small_table1_rejects_a_wrong_table():
 def test_unknown_rows_and_settings_are_refused(row, needle):
     with pytest.raises(ScenarioError, match=needle):
         parse_row(row)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 11: the sensing scan misses a root between its last point and a vertex; "
+    "remove this mark when the scan brackets roots up to each vertex",
+)
+def test_noise_free_start_next_to_a_vertex_is_found():
+    """Seed 0, ellipse-polygon test 101 (from the committed full run): s0 1.2 mm before the
+    last vertex, beyond the last scan point of its edge; noise-free, same model, so the true
+    pose is consistent and must be found."""
+    (rec,) = run_tests("ellipse-polygon", 0, [101])
+    assert rec["outcome"] == "success", rec
