@@ -522,6 +522,7 @@ def main(argv: list[str] | None = None) -> int:
 
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     commit = _commit()  # the code that runs, before anything can change it
+    load0 = os.getloadavg()[0]
     results: dict[str, dict] = {}
     for name in names:
         try:
@@ -543,6 +544,8 @@ def main(argv: list[str] | None = None) -> int:
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
             "python": sys.version.split()[0],
+            # 1-min load average at the start and the end: other work sharing the machine
+            "load_average": [load0, os.getloadavg()[0]],
         },
         "pushpose": pushpose.__version__,
     }

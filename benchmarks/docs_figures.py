@@ -72,7 +72,13 @@ def render_bench(_: str) -> str:
     lines = [
         _source(rel, data)
         + f" Machine: {machine.get('platform', '?')}, {machine.get('cpus', '?')} CPUs,"
-        + f" started {data.get('started', '?')}.",
+        + f" started {data.get('started', '?')}"
+        + (
+            f", load average {machine['load_average'][0]:.1f} -> {machine['load_average'][1]:.1f}"
+            if "load_average" in machine
+            else ""
+        )
+        + ".",
         "",
         "| key | median | IQR | runs | min – max | paper (Sparcstation 20) | checked |",
         "| --- | --- | --- | --- | --- | --- | --- |",
@@ -118,7 +124,7 @@ def render_agreement(_: str) -> str:
     rel = "reports/agreement/summary.json"
     data = _load(rel)
     engines = data["engines"]
-    head = " | ".join(f"{e}: worst / median u_max; worst theta_end" for e in engines)
+    head = " | ".join(f"{e}: worst / median u_max; worst theta_end; worst u_max of all" for e in engines)
     lines = [
         _source(rel, data),
         "",
@@ -134,8 +140,8 @@ def render_agreement(_: str) -> str:
                 continue
             cells.append(
                 f"{m['u_max_deg_worst']:.3g} / {m['u_max_deg_median']:.3g} deg; "
-                f"{m['theta_end_deg_worst']:.3g} deg"
-                + (f" ({m['failed']} failed)" if m.get("failed") else "")
+                f"{m['theta_end_deg_worst']:.3g} deg; all samples {m['u_max_deg_worst_all']:.3g} deg"
+                + (f" ({m['failed']} failed: samples {m['failed_samples']})" if m.get("failed") else "")
             )
         lines.append(f"| {sc['name']} ({sc['samples']}, {sc['non_sensitive']}) | " + " | ".join(cells) + " |")
     return "\n".join(lines)

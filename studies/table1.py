@@ -34,12 +34,16 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from pushpose.atomic import atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
+
+if TYPE_CHECKING:
+    from pushpose.analytic.model import PushModel
+    from pushpose.analytic.sensing import SenseResult
 
 __all__ = [
     "SETTINGS",
@@ -195,10 +199,10 @@ CSV_COLUMNS = [
 ]
 
 
-def classify(result, model) -> str:
+def classify(result: SenseResult, model: PushModel) -> str:
     """A test's outcome: ``success`` (a unique pose, the true one: ``model``'s start, up to
     the shape's symmetry), ``ambiguous`` (several poses, the true one among them) or
-    ``not_found``. ``result``: a :class:`pushpose.analytic.sensing.SenseResult`."""
+    ``not_found``."""
     from pushpose.analytic.sensing import Candidate, same_pose
 
     x, y, th = model.pose0
