@@ -23,6 +23,10 @@ _BUILTIN: dict[str, tuple[str, str]] = {
     "analytic": ("pushpose.analytic.backend:AnalyticSimulator", "pip install pushpose"),
     "pymunk": ("pushpose.engines.pymunk:PymunkSimulator", "pip install pymunk"),
     "mujoco": ("pushpose.engines.mujoco:MujocoSimulator", "pip install mujoco"),
+}
+#: Built-in backends behind an optional extra (origin "extra"): listed always, available
+#: once their extra is installed, and not in the default set of ``pushpose run``.
+_OPTIONAL: dict[str, tuple[str, str]] = {
     "bullet": ("pushpose.engines.bullet:BulletSimulator", "pip install 'pushpose[bullet]'"),
 }
 _EXTRA: dict[str, tuple[str, str]] = {}
@@ -63,6 +67,7 @@ def _entry_points() -> dict[str, tuple[str, str]]:
 
 def _targets() -> dict[str, tuple[str, str, str]]:
     out = {n: (t, h, "built-in") for n, (t, h) in _BUILTIN.items()}
+    out.update({n: (t, h, "extra") for n, (t, h) in _OPTIONAL.items()})
     for n, (t, h) in _entry_points().items():
         out.setdefault(n, (t, h, "plugin"))
     for n, (t, h) in _EXTRA.items():

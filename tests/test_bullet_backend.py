@@ -166,6 +166,7 @@ def test_without_pybullet_the_backend_is_listed_unavailable_with_the_hint():
         "b = info['bullet']\n"
         "assert not b.available, b\n"
         "assert 'pushpose[bullet]' in b.error, b.error\n"
+        "assert b.origin == 'extra', b.origin\n"
         "assert info['analytic'].available\n"
         "print('ok')\n"
     )
