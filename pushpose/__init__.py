@@ -5,11 +5,15 @@ physics-engine backends behind one :class:`PushSimulator` interface. Importing t
 package imports no engine and no compiler; backends load when asked for by name.
 """
 
-from pushpose.errors import BackendError, BackendUnavailable, PushposeError, ScenarioError
-from pushpose.registry import get_backend, list_backends, make_backend, register_backend
-from pushpose.scenario import Scenario, load_scenario, parse_scenario
-from pushpose.simulator import PushSimulator, Setting
-from pushpose.trajectory import Event, Trajectory
+from pushpose.fingerprint import configure_numba_cache
+
+configure_numba_cache()  # before any module imports numba: machine code is cached per source hash
+
+from pushpose.errors import BackendError, BackendUnavailable, PushposeError, ScenarioError  # noqa: E402
+from pushpose.registry import get_backend, list_backends, make_backend, register_backend  # noqa: E402
+from pushpose.scenario import Scenario, load_scenario, parse_scenario  # noqa: E402
+from pushpose.simulator import PushSimulator, Setting  # noqa: E402
+from pushpose.trajectory import Event, Trajectory  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from collections.abc import Callable
@@ -28,8 +29,18 @@ def output_folder(path: str | Path, *subfolders: str) -> Path:
     return out
 
 
+def _fsync(path: Path, directory: bool = False) -> None:
+    fd = os.open(path, os.O_RDONLY | (os.O_DIRECTORY if directory else 0))
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place.
+    """Call ``write(tmp)`` on a temporary file beside ``path``, fsync it, then rename it into
+    place and fsync the folder, so after a crash or power loss ``path`` is either the old
+    file or the whole new one.
 
     On any failure the temporary file is removed and ``path`` is left as it was.
     """
@@ -40,10 +51,13 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
     try:
         write(tmp_path)
         os.chmod(tmp_path, 0o644)
+        _fsync(tmp_path)
         os.replace(tmp_path, path)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+    with contextlib.suppress(OSError):  # a file system that cannot fsync a folder
+        _fsync(path.parent, directory=True)
 
 
 def atomic_write_text(path: Path, text: str) -> None:

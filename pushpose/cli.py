@@ -85,6 +85,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.out,
         force=args.force,
         workers=args.workers,
+        scheduler=args.scheduler,
         progress=not args.quiet,
         report=not args.no_report,
         command=" ".join(sys.argv),
@@ -119,13 +120,16 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     files = [t for t, m in zip(args.targets, is_metrics, strict=True) if not m]
     dirs = [Path(t) for t, m in zip(args.targets, is_metrics, strict=True) if m]
     tables = [load_metrics(d) for d in dirs]
+    executor = {"workers": args.workers, "scheduler": args.scheduler}
     if files:
         if args.out:
-            res = run_scenarios(files, args.backends, args.out, progress=not args.quiet)
+            res = run_scenarios(files, args.backends, args.out, progress=not args.quiet, **executor)
             tables.append(res.metrics)
         else:
             with tempfile.TemporaryDirectory(prefix="pushpose-regress-") as tmp:
-                res = run_scenarios(files, args.backends, tmp, progress=not args.quiet, report=False)
+                res = run_scenarios(
+                    files, args.backends, tmp, progress=not args.quiet, report=False, **executor
+                )
                 tables.append(res.metrics)
     metrics = pd.concat(tables, ignore_index=True)
     failures, gated, skipped = check_gate(metrics)
@@ -239,6 +243,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         seed=args.seed,
         progress=not args.quiet,
         workers=args.workers,
+        scheduler=args.scheduler,
     )
     for _, r in summarize(df).iterrows():
         print(
@@ -248,7 +253,12 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
             f"no data {r['no_data']})"
         )
     if not args.no_feasible:
-        poses = feasible_poses(args.out, backends=args.backends or DEFAULT_BACKENDS, workers=args.workers)
+        poses = feasible_poses(
+            args.out,
+            backends=args.backends or DEFAULT_BACKENDS,
+            workers=args.workers,
+            scheduler=args.scheduler,
+        )
         for backend, g in poses.groupby("backend", sort=False):
             listed = ", ".join(f"{100 * v:.2f}" for v in g["s0"])
             print(f"feasible poses from u(T) alone, s0 = 11 cm, {backend}: {len(g)} (s0 = {listed} cm)")
@@ -270,6 +280,8 @@ def _cmd_converge(args: argparse.Namespace) -> int:
         engines=tuple(args.engines or ("pymunk", "mujoco")),
         recipes=args.recipes,
         progress=not args.quiet,
+        workers=args.workers,
+        scheduler=args.scheduler,
         **options,
     )
     out = Path(args.out)
@@ -297,6 +309,8 @@ def _cmd_assumptions(args: argparse.Namespace) -> int:
         sigmas_deg=tuple(args.sigma or (0.0, 0.5)),
         samples=args.samples,
         progress=not args.quiet,
+        workers=args.workers,
+        scheduler=args.scheduler,
     )
     print(summary.to_string(index=False))
     return 0
@@ -314,6 +328,19 @@ def _cmd_example(args: argparse.Namespace) -> int:
 
     print(resources.files("pushpose").joinpath("example_scenario.toml").read_text(encoding="utf-8"), end="")
     return 0
+
+
+def _executor_flags(p: argparse.ArgumentParser, default_workers: str = "one per core") -> None:
+    """--workers and --scheduler: where the jobs run (:mod:`pushpose.jobs`)."""
+    p.add_argument(
+        "--workers", type=int, default=None, help=f"local worker processes (default: {default_workers})"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="run the jobs on the Dask cluster whose scheduler is at ADDR (tcp://HOST:PORT)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -339,7 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--force", action="store_true", help="recompute samples finished by an earlier run")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    _executor_flags(p)
     p.add_argument("--no-report", action="store_true", help="write the tables only, not index.html")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_run)
@@ -354,6 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--baseline", default=None, help="baseline JSON to compare the metrics with")
     p.add_argument("--update-baseline", action="store_true", help="record the metrics as the new baseline")
     p.add_argument("--drift", type=float, default=0.5, help="allowed fractional growth over the baseline")
+    _executor_flags(p)
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_regress)
 
@@ -385,8 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ROW=N",
         help="run N tests of ROW instead of the paper's count (repeat; only the rows named)",
     )
-    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler to join")
-    p.add_argument("--workers", type=int, default=None, help="local Dask workers (default: one per core)")
+    _executor_flags(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_table1)
 
@@ -417,7 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
     p.add_argument("--quick", action="store_true", help="8 samples per scenario unless --samples is given")
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default 2)")
+    _executor_flags(p, "2")
     p.add_argument("--no-feasible", action="store_true", help="skip the feasible poses of s0 = 11 cm")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_experiment)
@@ -436,6 +463,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="support recipe to study (repeat; default: each engine's default and naive recipes)",
     )
     p.add_argument("--quick", action="store_true", help="one sample and fewer N and dt values (smoke run)")
+    _executor_flags(p, "1, so the measured wall times do not share cores")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_converge)
 
@@ -449,6 +477,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--sigma", action="append", type=float, help="sensor noise, deg (repeat; default 0 and 0.5)"
     )
+    _executor_flags(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_assumptions)
 

@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from pushpose.schema import METRIC_COLUMNS, REFERENCE, SAMPLE_COLUMNS, TRAJECTORY_COLUMNS
+
 __all__ = [
     "REFERENCE",
     "ChosenSample",
@@ -29,65 +31,6 @@ __all__ = [
     "value_axis",
 ]
 
-REFERENCE = "analytic"
-"""Name of the reference backend in ``samples`` and ``trajectories``."""
-
-SAMPLE_COLUMNS: dict[str, Any] = {
-    "scenario": None,
-    "sample": None,
-    "backend": None,
-    "parameter": "",
-    "value": np.nan,
-    "status": "ok",
-    "error": "",
-    "u_end_deg": np.nan,
-    "theta_end_deg": np.nan,
-    "wall_time_s": np.nan,
-    "penetration_max_m": np.nan,
-    "tracking_error_max_m": np.nan,
-    "events": "",
-}
-METRIC_COLUMNS: dict[str, Any] = {
-    "scenario": None,
-    "sample": None,
-    "backend": None,
-    "parameter": "",
-    "value": np.nan,
-    "status": "ok",
-    "error": "",
-    "u_max_deg": np.nan,
-    "u_rms_deg": np.nan,
-    "theta_end_deg": np.nan,
-    "position_end_m": np.nan,
-    "sensitivity_deg_per_mm": np.nan,
-    "sensitive": False,
-    "within_tolerance": False,
-    "tolerance_u_max_deg": np.nan,
-    "tolerance_theta_end_deg": np.nan,
-    "tolerance_position_end_m": np.nan,
-    "penetration_max_m": np.nan,
-    "tracking_error_max_m": np.nan,
-    "wall_time_s": np.nan,
-    "events": "",
-    "analytic_events": "",
-    "include_sensitive": False,
-    "events_change": False,
-}
-TRAJECTORY_COLUMNS: dict[str, Any] = {
-    "scenario": None,
-    "sample": None,
-    "backend": None,
-    "t": None,
-    "finger_x": np.nan,
-    "finger_y": np.nan,
-    "x": np.nan,
-    "y": np.nan,
-    "theta": np.nan,
-    "u": np.nan,
-    "s": np.nan,
-    "contact": "none",
-    "normal_force": np.nan,
-}
 STRING_COLUMNS = (
     "scenario",
     "parameter",
@@ -99,7 +42,8 @@ STRING_COLUMNS = (
     "contact",
 )
 BOOL_COLUMNS = ("sensitive", "within_tolerance", "include_sensitive", "events_change")
-QUIET_COLUMNS = ("include_sensitive", "events_change")  # optional extras: no warning
+#: optional extras: filled without a warning
+QUIET_COLUMNS = ("include_sensitive", "events_change", "u_end_deg", "analytic_u_end_deg")
 
 
 def _normalise(df: pd.DataFrame | None, columns: Mapping[str, Any], what: str) -> pd.DataFrame:

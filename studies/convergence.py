@@ -42,9 +42,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
-import sys
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from importlib import resources
@@ -56,6 +55,8 @@ import pandas as pd
 
 from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.errors import BackendError, ScenarioError
+from pushpose.fingerprint import engine_identity, fingerprint, scenario_identity
+from pushpose.jobs import Job, ParquetFile, run_jobs
 from pushpose.scenario import MotionSegment, Scenario
 from pushpose.studies.compare import agreement
 
@@ -185,17 +186,70 @@ def _configs(
     return out
 
 
-def _warm_up(recipes: Iterable[Recipe], scenario: Scenario) -> None:
-    """One very short push per recipe, so compile and cache loading stay out of the timings."""
+_WARM: set[tuple[str, str]] = set()
+
+
+def _warm_up(engine: str, support: str, scenario: Scenario) -> None:
+    """Once per process and recipe: one very short push, so compiling and cache loading stay
+    out of the measured wall times."""
     import pushpose
 
+    if (engine, support) in _WARM:
+        return
+    _WARM.add((engine, support))
     dur = 2 * scenario.output_dt
     sc = dataclasses.replace(scenario, motion=(MotionSegment(dur, scenario.motion[0].acceleration),))
-    for r in recipes:
-        with contextlib.suppress(BackendError):
-            pushpose.make_backend(r.engine, support=r.support, support_points=16).run(sc)
     with contextlib.suppress(BackendError):
-        pushpose.simulate(sc, "analytic")
+        pushpose.make_backend(engine, support=support, support_points=16).run(sc)
+
+
+def push(backend: str, settings: dict[str, Any], sc: Scenario) -> tuple[pd.DataFrame | None, dict[str, Any]]:
+    """Job: one push of ``sc`` on ``backend`` with constructor ``settings`` -> (trajectory
+    table or None, fields of its row: status, failure, realised support points and dt,
+    wall time and penetration)."""
+    import pushpose
+
+    if backend != "analytic":
+        _warm_up(backend, str(settings.get("support", "")), sc)
+    row: dict[str, Any] = {
+        "status": "ok",
+        "failure": "",
+        "support_points": math.nan,
+        "dt_effective_s": math.nan,
+        "wall_time_s": math.nan,
+        "penetration_max_m": math.nan,
+    }
+    try:
+        traj = pushpose.make_backend(backend, **settings).run(sc)
+    except BackendError as exc:
+        where = f" at t = {exc.t:.4g} s" if exc.t is not None else ""
+        row.update(status="failed", failure=f"{exc.kind}{where}: {exc}")
+        return None, row
+    meta = traj.meta
+    if backend != "analytic":
+        n = settings.get("support_points", math.nan)
+        row.update(
+            support_points=int(meta.get("support_points", n)),
+            dt_effective_s=float(meta.get("dt_effective_s", meta.get("dt_min_s", settings.get("dt")))),
+            wall_time_s=float(meta["wall_time_s"]),
+            penetration_max_m=float(meta.get("penetration_max_m", math.nan)),
+        )
+    return traj.to_dataframe(), row
+
+
+def _job(backend: str, settings: dict[str, Any], sc: Scenario, out: Path) -> Job:
+    from pushpose.registry import make_backend
+
+    effective = make_backend(backend, **settings).settings_for(sc)
+    key = fingerprint(
+        "convergence-push",
+        engine=engine_identity(backend),
+        settings=effective,
+        scenario=scenario_identity(sc),
+    )
+    label = f"{backend} " + " ".join(f"{k}={v}" for k, v in settings.items()) + f" s0={sc.start.s0:g}"
+    cost = float(settings.get("support_points", 0)) / max(float(settings.get("dt", 1.0)), 1e-6)
+    return Job(key, push, (backend, settings, sc), out / "pushes" / backend / f"{key}.parquet", cost, label)
 
 
 def run_study(
@@ -208,6 +262,8 @@ def run_study(
     dt_values: Sequence[float] = DEFAULT_DT_VALUES,
     scenario: Scenario | None = None,
     progress: bool = True,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> pd.DataFrame:
     """Run the convergence study and write ``convergence.csv``, ``.md`` and ``.png`` to ``out_dir``.
 
@@ -215,10 +271,11 @@ def run_study(
     ``n_values`` replaces every recipe's own N sweep (:data:`RECIPES`); ``scenario``
     replaces the Figure 5 triangle (``start.s0`` is set to each of ``samples``). Returns
     the per-push table (the CSV). Raises :class:`ScenarioError` for bad arguments;
-    engine failures are rows, not exceptions.
+    engine failures are rows, not exceptions. The pushes run through
+    :func:`pushpose.jobs.run_jobs` (``workers`` local processes, default 1 so the measured
+    wall times do not share cores, or the Dask cluster at ``scheduler``) and are kept in
+    ``out_dir/pushes`` for reuse.
     """
-    from tqdm import tqdm
-
     import pushpose
 
     chosen = _select(engines, recipes)
@@ -229,29 +286,29 @@ def run_study(
     unique = list(dict.fromkeys((r, n, dt) for r, (_, n, dt) in plan))
 
     started = time.perf_counter()
-    _warm_up(chosen, base_sc)
-    runs: dict[tuple[Recipe, int, float, float], dict[str, Any]] = {}
-    refs: dict[float, pd.DataFrame | None] = {}
-    bar = tqdm(
-        total=len(unique) * len(samples),
+    scs = {s0: base_sc.replace_value("start.s0", float(s0)) for s0 in samples}
+    ref_jobs = {s0: _job("analytic", {}, sc, out) for s0, sc in scs.items()}
+    jobs = {
+        (r, n, dt, s0): _job(
+            r.engine, {**dict(r.base), "support": r.support, "support_points": n, "dt": dt}, sc, out
+        )
+        for s0, sc in scs.items()
+        for r, n, dt in unique
+    }
+    stats = run_jobs(
+        [*ref_jobs.values(), *jobs.values()],
+        ParquetFile(),
+        workers=1 if workers is None and not scheduler else workers,
+        scheduler=scheduler,
+        progress=progress,
         desc="convergence",
         unit="push",
-        disable=not progress,
-        file=sys.stderr,
     )
-    try:
-        for s0 in samples:
-            sc = base_sc.replace_value("start.s0", float(s0))
-            try:
-                refs[s0] = pushpose.simulate(sc, "analytic").to_dataframe()
-            except BackendError:
-                refs[s0] = None
-            for r, n, dt in unique:
-                bar.set_postfix_str(f"{r.engine} {r.support} N={n} dt={dt:g} s0={s0:g}", refresh=False)
-                runs[(r, n, dt, s0)] = _one(r, n, dt, sc, refs[s0])
-                bar.update()
-    finally:
-        bar.close()
+    refs = {s0: stats.results[job.key][0] for s0, job in ref_jobs.items()}
+    runs: dict[tuple[Recipe, int, float, float], dict[str, Any]] = {}
+    for (r, n, dt, s0), job in jobs.items():
+        eng, row = stats.results[job.key]
+        runs[(r, n, dt, s0)] = _compare(eng, row, refs[s0])
     elapsed = time.perf_counter() - started
 
     rows, frames = [], []
@@ -288,36 +345,13 @@ def run_study(
 _METRICS = ("u_max_deg", "u_rms_deg", "theta_end_deg", "position_end_m")
 
 
-def _one(r: Recipe, n: int, dt: float, sc: Scenario, ref: pd.DataFrame | None) -> dict[str, Any]:
-    import pushpose
-
-    row: dict[str, Any] = {
-        "status": "ok",
-        "failure": "",
-        "support_points": math.nan,
-        "dt_effective_s": math.nan,
-        **{k: math.nan for k in _METRICS},
-        "wall_time_s": math.nan,
-        "penetration_max_m": math.nan,
-        "df": None,
-    }
-    try:
-        traj = pushpose.make_backend(
-            r.engine, **{**dict(r.base), "support": r.support, "support_points": n, "dt": dt}
-        ).run(sc)
-    except BackendError as exc:
-        where = f" at t = {exc.t:.4g} s" if exc.t is not None else ""
-        row.update(status="failed", failure=f"{exc.kind}{where}: {exc}")
+def _compare(eng: pd.DataFrame | None, fields: dict[str, Any], ref: pd.DataFrame | None) -> dict[str, Any]:
+    """The row of one engine push: its fields, and its errors against the analytic ``ref``."""
+    row: dict[str, Any] = {k: fields[k] for k in ("status", "failure", "support_points", "dt_effective_s")}
+    row.update({k: math.nan for k in _METRICS})
+    row.update(wall_time_s=fields["wall_time_s"], penetration_max_m=fields["penetration_max_m"], df=eng)
+    if eng is None:
         return row
-    meta = traj.meta
-    eng = traj.to_dataframe()
-    row.update(
-        support_points=int(meta.get("support_points", n)),
-        dt_effective_s=float(meta.get("dt_effective_s", meta.get("dt_min_s", dt))),
-        wall_time_s=float(meta["wall_time_s"]),
-        penetration_max_m=float(meta.get("penetration_max_m", math.nan)),
-        df=eng,
-    )
     if ref is None:
         row.update(status="failed", failure="analytic reference failed")
     else:

@@ -27,9 +27,11 @@ near misses that ``wrong`` mostly holds) over the samples with data.
 Layout of ``out_dir``:
 
 * ``pushes/SCENARIO/BACKEND/s0-S0-KEY.json``: one finished push (its readings at the three
-  times, contact modes, when contact was lost, wall time), written atomically by the worker
-  as soon as it finishes; ``KEY`` hashes the sample's scenario, the backend and its
-  settings, so a rerun reuses every push already computed;
+  times, contact modes, when contact was lost, wall time), written atomically as soon as it
+  finishes; ``KEY`` is :func:`pushpose.fingerprint.fingerprint` of the package source, the
+  engine and its version, its effective settings and the sample's scenario, so a rerun
+  reuses every push already computed. The pushes run through :mod:`pushpose.jobs` (local
+  processes, or a Dask cluster);
 * ``experiment.csv`` (one row per scenario, sample, backend, sigma),
   ``experiment_summary.csv`` and ``.md``, ``experiment.png``;
 * ``feasible_poses.md`` and ``.png`` from :func:`feasible_poses`.
@@ -37,17 +39,13 @@ Layout of ``out_dir``:
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
-import multiprocessing
-import os
 import sys
 import time
 import zlib
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -57,6 +55,8 @@ import pandas as pd
 
 from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.errors import BackendError, BackendUnavailable, ScenarioError
+from pushpose.fingerprint import engine_identity, fingerprint, scenario_identity
+from pushpose.jobs import Job, JsonFile, run_jobs
 from pushpose.scenario import Scenario, load_scenario
 
 __all__ = [
@@ -182,30 +182,23 @@ def _select(
 
 @dataclass(frozen=True)
 class PushJob:
-    """One push: sample ``index`` (start s0 ``s0``) of ``scenario`` on ``backend``."""
+    """One push: sample ``index`` (start s0 ``s0``) of ``scenario`` on ``backend``, and its
+    job (fingerprinted key, result file)."""
 
     scenario_name: str
     index: int
     s0: float
     backend: str
     scenario: Scenario
-    key: str
-    path: Path
+    job: Job
 
+    @property
+    def key(self) -> str:
+        return self.job.key
 
-def _push_key(sample: Scenario, backend: str, settings: dict[str, Any]) -> str:
-    import pushpose
-
-    payload = repr(
-        (
-            PUSH_FORMAT,
-            pushpose.__version__,
-            asdict(sample) | {"source": None},
-            backend,
-            sorted(settings.items()),
-        )
-    )
-    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+    @property
+    def path(self) -> Path:
+        return self.job.path
 
 
 def _u_at(traj, t: float) -> tuple[float, str]:
@@ -240,21 +233,20 @@ def readings(traj, duration: float) -> dict[str, Any]:
     return out
 
 
-def _run_push(job: PushJob) -> dict[str, Any]:
-    """Worker: run one push and persist its readings (or its failure) atomically."""
+def run_push(backend: str, sample: Scenario) -> dict[str, Any]:
+    """Job: one push of ``sample`` on ``backend`` -> its readings (:func:`readings`), its
+    ``push_status`` ("ok", "lost_contact" or "failed"), ``error`` and wall time (s)."""
     from pushpose.registry import make_backend
 
     record: dict[str, Any] = {
         "format": PUSH_FORMAT,
-        "key": job.key,
-        "scenario": job.scenario_name,
-        "sample": job.index,
-        "s0": job.s0,
-        "backend": job.backend,
+        "scenario": sample.name,
+        "s0": sample.start.s0,
+        "backend": backend,
     }
     t0 = time.perf_counter()
     try:
-        traj = make_backend(job.backend).run(job.scenario)
+        traj = make_backend(backend).run(sample)
     except (BackendError, ScenarioError, BackendUnavailable) as exc:
         kind = getattr(exc, "kind", "")
         record.update(
@@ -265,30 +257,19 @@ def _run_push(job: PushJob) -> dict[str, Any]:
     except Exception as exc:  # an engine's unexpected exception is a failed push, not a crash
         record.update(push_status="failed", error=f"{type(exc).__name__}: {exc}")
     else:
-        r = readings(traj, job.scenario.duration)
+        r = readings(traj, sample.duration)
         lost = math.isfinite(r["lost_contact_t"])
         record.update(r, push_status="lost_contact" if lost else "ok", error="")
         record["lost_contact_t"] = r["lost_contact_t"] if lost else None
     record["wall_time_s"] = time.perf_counter() - t0
-    job.path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(job.path, json.dumps(record, default=_json_default, allow_nan=True) + "\n")
-    return record
+    # what the stored file gives back, so computed and reused records are alike
+    return json.loads(json.dumps(record, default=_json_default, allow_nan=True))
 
 
 def _json_default(x: Any) -> Any:
     if isinstance(x, np.generic):
         return x.item()
     raise TypeError(f"not JSON serialisable: {type(x).__name__}")
-
-
-def _load_push(job: PushJob) -> dict[str, Any] | None:
-    if not job.path.exists():
-        return None
-    try:
-        rec = json.loads(job.path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
-        return None
-    return rec if rec.get("key") == job.key and rec.get("format") == PUSH_FORMAT else None
 
 
 def _plan(
@@ -302,55 +283,46 @@ def _plan(
         base = replace(sc, sweep=None)
         for backend in backends:
             instance = get_backend(backend)()
+            engine = engine_identity(backend)
             for index, s0 in chosen:
                 sample = base.replace_value("start.s0", s0)
                 validate_geometry(sample, key_hint=None)
-                key = _push_key(sample, backend, instance.settings_for(sample))
-                path = out / "pushes" / sc.name / backend / f"s0-{s0:.6f}-{key}.json"
-                jobs.append(PushJob(sc.name, index, s0, backend, sample, key, path))
+                key = fingerprint(
+                    "experiment-push",
+                    format=PUSH_FORMAT,
+                    engine=engine,
+                    settings=instance.settings_for(sample),
+                    scenario=scenario_identity(sample),
+                )
+                path = out / "pushes" / sc.name / backend / f"s0-{s0:.6f}-{key[:16]}.json"
+                # slow engines first, so the pool stays busy to the end
+                cost = {"mujoco": 3.0, "pymunk": 2.0, "analytic": 0.0}.get(backend, 1.0)
+                job = Job(key, run_push, (backend, sample), path, cost=cost, label=f"{sc.name} s0={s0:g}")
+                jobs.append(PushJob(sc.name, index, s0, backend, sample, job))
     return jobs
 
 
-def _workers(workers: int | None, n: int) -> int:
-    if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
-        raise ScenarioError(f"workers must be >= 1, got {workers!r}", key="--workers")
-    return max(1, min(int(workers) if workers else min(2, os.cpu_count() or 1), n))
-
-
 def run_pushes(
-    jobs: Sequence[PushJob], *, workers: int | None = None, progress: bool = True
+    jobs: Sequence[PushJob],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
 ) -> tuple[dict[tuple[str, int, str], dict[str, Any]], int]:
-    """Every job's record, from out_dir if already there, else computed in a pool of
-    ``workers`` spawned processes (default 2); returns (records, number computed)."""
-    from tqdm import tqdm
-
-    records: dict[tuple[str, int, str], dict[str, Any]] = {}
-    todo = []
-    for job in jobs:
-        rec = _load_push(job)
-        if rec is None:
-            todo.append(job)
-        else:
-            records[(job.scenario_name, job.index, job.backend)] = rec
-    if todo:
-        n = _workers(workers, len(todo))
-        # slow engines first, so the pool stays busy to the end
-        order = sorted(todo, key=lambda j: {"mujoco": 0, "pymunk": 1, "analytic": 3}.get(j.backend, 2))
-        bar = tqdm(total=len(todo), desc="pushes", unit="push", disable=not progress, file=sys.stderr)
-        if n == 1:
-            for job in order:
-                records[(job.scenario_name, job.index, job.backend)] = _run_push(job)
-                bar.update()
-        else:
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=n, mp_context=ctx) as pool:
-                futures = {pool.submit(_run_push, job): job for job in order}
-                for fut in as_completed(futures):
-                    job = futures[fut]
-                    records[(job.scenario_name, job.index, job.backend)] = fut.result()
-                    bar.update()
-        bar.close()
-    return records, len(todo)
+    """Every job's record, from out_dir if already there, else computed by
+    :func:`pushpose.jobs.run_jobs` (``workers`` local processes, default 2, or the Dask
+    cluster at ``scheduler``); returns (records, number computed)."""
+    stats = run_jobs(
+        [j.job for j in jobs],
+        JsonFile(),
+        workers=2 if workers is None and not scheduler else workers,
+        scheduler=scheduler,
+        progress=progress,
+        desc="pushes",
+        unit="push",
+    )
+    records = {(j.scenario_name, j.index, j.backend): stats.results[j.key] for j in jobs}
+    return records, stats.computed
 
 
 # ---------------------------------------------------------------------------------------
@@ -639,6 +611,7 @@ def run_experiment(
     seed: int = 0,
     progress: bool = True,
     workers: int | None = None,
+    scheduler: str | None = None,
 ) -> pd.DataFrame:
     """Run the closed-loop sensing experiment into ``out_dir``; return the per-sample table
     (one row per scenario, sample, backend, sigma; see the module docstring).
@@ -663,7 +636,7 @@ def run_experiment(
     output_folder(out)
     plan = [(sc, _select(sweep_values(sc), samples, sc)) for sc in loaded]
     jobs = _plan(plan, chosen_backends, out)
-    records, computed = run_pushes(jobs, workers=workers, progress=progress)
+    records, computed = run_pushes(jobs, workers=workers, scheduler=scheduler, progress=progress)
 
     tables = {sc.name: table_for(build_model(replace(sc, sweep=None))) for sc in loaded}
     rows = []
@@ -718,6 +691,7 @@ def feasible_poses(
     tolerance_deg: float = MIN_TOLERANCE_DEG,
     workers: int | None = None,
     progress: bool = False,
+    scheduler: str | None = None,
 ) -> pd.DataFrame:
     """Every initial pose consistent with the FINAL contact alone (one contact at T) of the
     push from ``s0``, sensed by the analytic model (direct method) from each backend's
@@ -736,7 +710,7 @@ def feasible_poses(
     output_folder(out)
     values = sweep_values(sc)
     jobs = _plan([(sc, _select(values, [float(s0)], sc))], chosen_backends, out)
-    records, _ = run_pushes(jobs, workers=workers, progress=progress)
+    records, _ = run_pushes(jobs, workers=workers, scheduler=scheduler, progress=progress)
     model, truth = _truth(jobs[0].scenario)
     rows = []
     notes = []

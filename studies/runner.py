@@ -2,11 +2,13 @@
 
 Layout of the output folder ``DIR``:
 
-* ``data/cache/SCENARIO/BACKEND/NNNN.parquet``: one finished push (the contract columns),
-  written atomically by the worker as soon as it finishes, with a key (hash of the sample's
-  scenario, the backend and its settings) in the Parquet metadata. A failed push leaves
-  ``NNNN.failed.json``. A rerun reuses every file whose key still matches; ``force``
-  recomputes. An interrupted run therefore loses nothing already computed.
+* ``data/cache/SCENARIO/BACKEND/NNNN.parquet``: one finished push (the contract columns;
+  an empty table for a failed push), written atomically as soon as it finishes, with its
+  key (:func:`pushpose.fingerprint.fingerprint` of the package source, the engine and its
+  version, the effective settings and the sample's scenario) and its meta in the Parquet
+  metadata. A rerun reuses every file whose key still matches; ``force`` recomputes. An
+  interrupted run therefore loses nothing already computed. The pushes run through
+  :mod:`pushpose.jobs` (local processes, or a Dask cluster).
 * ``data/trajectories.parquet``: every trajectory, tidy (scenario, sample, backend, then the
   trajectory columns).
 * ``samples.csv`` (every backend, analytic included), ``metrics.csv`` (engines against
@@ -22,124 +24,68 @@ import os
 import platform
 import sys
 from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from datetime import UTC, datetime
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from pushpose.atomic import atomic_write, atomic_write_text, output_folder
-from pushpose.errors import BackendError, ScenarioError
+from pushpose.errors import ScenarioError
+from pushpose.fingerprint import engine_identity, fingerprint, scenario_identity, source_hash
+from pushpose.jobs import Job, ParquetFile, run_jobs
 from pushpose.scenario import Scenario, load_scenario
+from pushpose.schema import METRIC_COLUMNS, REFERENCE, TRAJECTORY_COLUMNS
 
-__all__ = ["Job", "RunResult", "run_scenarios"]
+__all__ = ["Push", "RunResult", "plan_jobs", "run_push", "run_scenarios"]
 
-REFERENCE = "analytic"
-METRIC_COLUMNS = [
-    "scenario",
-    "sample",
-    "backend",
-    "u_max_deg",
-    "theta_end_deg",
-    "position_end_m",
-    "sensitive",
-    "within_tolerance",
-    "status",
-    "error",
-    "parameter",
-    "value",
-    "u_rms_deg",
-    "u_end_deg",
-    "analytic_u_end_deg",
-    "sensitivity_deg_per_mm",
-    "events_change",
-    "tolerance_u_max_deg",
-    "tolerance_theta_end_deg",
-    "tolerance_position_end_m",
-    "include_sensitive",
-    "penetration_max_m",
-    "tracking_error_max_m",
-    "wall_time_s",
-    "events",
-    "analytic_events",
-]
+CACHE_FORMAT = 2  # the layout of a cached push (bump when it changes)
 
 
 @dataclass(frozen=True)
-class Job:
-    """One push to run: sample ``index`` of ``scenario`` (already substituted) on ``backend``."""
+class Push:
+    """One push to run: sample ``index`` of ``scenario`` (already substituted) on
+    ``backend``, and its job (key, cache file)."""
 
     scenario_name: str
     index: int
     value: float | None
     backend: str
     scenario: Scenario
-    key: str
-    path: Path
-
-
-def _scenario_key(sample: Scenario, backend: str, settings: dict[str, Any]) -> str:
-    payload = repr((asdict(sample) | {"source": None}, backend, sorted(settings.items())))
-    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+    job: Job
 
 
 def _events_text(events: Iterable[Any]) -> str:
     return "; ".join(f"{e.t:.4f}:{e.kind}" for e in events)
 
 
-def _run_job(job: Job) -> dict[str, Any]:
-    """Worker: run one push and persist it (or its failure) atomically. Returns its record."""
+def run_push(backend: str, sample: Scenario, reference: bool) -> tuple[pd.DataFrame | None, dict[str, Any]]:
+    """Job: one push of ``sample`` on ``backend`` -> (trajectory table or None, meta).
+
+    ``meta`` holds ``status`` ("ok" or "failed"), ``error``, ``events`` and the backend's
+    meta (wall time, penetration, settings); for the analytic ``reference`` also the
+    model's ``sensitivity`` of the sample (:func:`pushpose.studies.compare.sensitivity`).
+    A backend failure is a failed result, never an exception.
+    """
     from pushpose.registry import make_backend
+    from pushpose.studies.compare import sensitivity
 
-    record: dict[str, Any] = {"scenario": job.scenario_name, "sample": job.index, "backend": job.backend}
+    table = None
     try:
-        traj = make_backend(job.backend).run(job.scenario)
-    except Exception as exc:  # a backend error, or an engine's unexpected one: a failed sample, not a crash
-        record.update(status="failed", error=f"{type(exc).__name__}: {exc}", key=job.key)
-        atomic_write_text(job.path.with_suffix(".failed.json"), json.dumps(record))
-        job.path.unlink(missing_ok=True)
-        return record
-    meta = {k: v for k, v in traj.meta.items() if k != "settings"}
-    meta["settings"] = traj.meta.get("settings", {})
-    meta["events"] = _events_text(traj.events)
-    meta["key"] = job.key
-    table = traj.to_dataframe()
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    tab = pa.Table.from_pandas(table, preserve_index=False)
-    tab = tab.replace_schema_metadata({b"pushpose": json.dumps(meta, default=str).encode()})
-    atomic_write(job.path, lambda p: pq.write_table(tab, p))
-    job.path.with_suffix(".failed.json").unlink(missing_ok=True)
-    record.update(status="ok", error="", key=job.key)
-    return record
-
-
-def _load_cached(job: Job) -> tuple[str, pd.DataFrame | None, dict[str, Any]] | None:
-    """(status, trajectory, meta) from the cache if its key matches, else None."""
-    import pyarrow.parquet as pq
-
-    if job.path.exists():
-        try:
-            tab = pq.read_table(job.path)
-            meta = json.loads(tab.schema.metadata[b"pushpose"])
-        except Exception:
-            return None
-        if meta.get("key") != job.key:
-            return None
-        return "ok", tab.to_pandas(), meta
-    failed = job.path.with_suffix(".failed.json")
-    if failed.exists():
-        try:
-            rec = json.loads(failed.read_text())
-        except (OSError, json.JSONDecodeError):
-            return None
-        if rec.get("key") == job.key:
-            return "failed", None, rec
-    return None
+        traj = make_backend(backend).run(sample)
+    except Exception as exc:  # a backend error, or an engine's unexpected one: a failed sample
+        meta: dict[str, Any] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+    else:
+        meta = {k: v for k, v in traj.meta.items() if k != "settings"}
+        meta.update(settings=traj.meta.get("settings", {}), events=_events_text(traj.events))
+        meta.update(status="ok", error="")
+        table = traj.to_dataframe()
+    if reference:
+        s = sensitivity(sample)
+        meta["sensitivity"] = {"value": s.value, "sensitive": s.sensitive, "events_change": s.events_change}
+    # what the cache gives back on a rerun, so computed and reused runs tabulate alike
+    return table, json.loads(json.dumps(meta, default=str))
 
 
 @dataclass
@@ -156,12 +102,12 @@ class RunResult:
 
 def plan_jobs(
     scenarios: Sequence[Scenario], backends: Sequence[str], out: Path
-) -> tuple[list[Job], list[tuple[str, str, str]]]:
-    """Every (scenario, sample, backend) push, with its cache path and key; and the
+) -> tuple[list[Push], list[tuple[str, str, str]]]:
+    """Every (scenario, sample, backend) push, with its cache file and key; and the
     (scenario, backend, reason) pairs skipped because the backend does not model them."""
     from pushpose.registry import get_backend
 
-    jobs = []
+    pushes = []
     skipped: list[tuple[str, str, str]] = []
     names = set()
     for sc in scenarios:
@@ -175,12 +121,29 @@ def plan_jobs(
             if reason and backend != REFERENCE:
                 skipped.append((sc.name, backend, reason[1] if isinstance(reason, tuple) else reason))
                 continue
+            engine = engine_identity(backend)
             for i, (value, sample) in enumerate(sc.samples()):
                 settings = instance.settings_for(sample)  # validates [backends.NAME] early
-                key = _scenario_key(sample, backend, settings)
+                reference = backend == REFERENCE
+                key = fingerprint(
+                    "run-push",
+                    format=CACHE_FORMAT,
+                    engine=engine,
+                    settings=settings,
+                    scenario=scenario_identity(sample),
+                    reference=reference,
+                )
                 path = out / "data" / "cache" / sc.name / backend / f"{i:04d}.parquet"
-                jobs.append(Job(sc.name, i, value, backend, sample, key, path))
-    return jobs, skipped
+                job = Job(
+                    key,
+                    run_push,
+                    (backend, sample, reference),
+                    path,
+                    cost=0.0 if reference else 1.0,  # slow engines first
+                    label=f"{sc.name}[{i}] on {backend}",
+                )
+                pushes.append(Push(sc.name, i, value, backend, sample, job))
+    return pushes, skipped
 
 
 def _provenance(
@@ -209,6 +172,7 @@ def _provenance(
                 settings[f"{b} ({sc.name})"] = {**settings[b], **over}
     return {
         "command": command,
+        "source_sha256": source_hash(),
         "started": started,
         "finished": datetime.now(UTC).isoformat(timespec="seconds"),
         "packages": pkgs,
@@ -231,13 +195,15 @@ def run_scenarios(
     *,
     force: bool = False,
     workers: int | None = None,
+    scheduler: str | None = None,
     progress: bool = True,
     report: bool = True,
     command: str = "",
 ) -> RunResult:
-    """Run scenario files on backends into ``out``; see the module docstring for the layout."""
-    from tqdm import tqdm
+    """Run scenario files on backends into ``out``; see the module docstring for the layout.
 
+    The pushes run through :func:`pushpose.jobs.run_jobs`: ``workers`` local processes
+    (default one per core) or the Dask cluster at ``scheduler``."""
     from pushpose.registry import list_backends
 
     started = datetime.now(UTC).isoformat(timespec="seconds")
@@ -250,45 +216,22 @@ def run_scenarios(
         chosen.insert(0, REFERENCE)
     out = Path(out)
     output_folder(out, "data/cache")
-    jobs, skipped = plan_jobs(scenarios, chosen, out)
+    pushes, skipped = plan_jobs(scenarios, chosen, out)
     for name, backend, reason in skipped:
         if progress:
             print(f"skipping {backend} on {name}: {reason}", file=sys.stderr)
-    for job in jobs:
-        job.path.parent.mkdir(parents=True, exist_ok=True)
-
-    results: dict[tuple[str, int, str], tuple[str, pd.DataFrame | None, dict[str, Any]]] = {}
-    todo = []
-    for job in jobs:
-        cached = None if force else _load_cached(job)
-        if cached is None:
-            todo.append(job)
-        else:
-            results[(job.scenario_name, job.index, job.backend)] = cached
-    reused = len(results)
-    n_workers = workers or min(os.cpu_count() or 1, max(1, len(todo)))
-    bar = tqdm(total=len(todo), desc="pushes", unit="push", disable=not progress or not todo, file=sys.stderr)
-    if todo:
-        # slow engines first so the pool stays busy to the end
-        order = sorted(todo, key=lambda j: j.backend == REFERENCE)
-        if n_workers == 1:
-            for job in order:
-                _run_job(job)
-                bar.update()
-        else:
-            with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn")) as pool:
-                futures = [pool.submit(_run_job, job) for job in order]
-                for fut in as_completed(futures):
-                    fut.result()
-                    bar.update()
-    bar.close()
-    for job in todo:
-        cached = _load_cached(job)
-        if cached is None:
-            raise BackendError(f"push {job.scenario_name}[{job.index}] on {job.backend} left no result")
-        results[(job.scenario_name, job.index, job.backend)] = cached
-
-    samples, metrics, tidy = _tabulate(scenarios, chosen, jobs, results, progress)
+    stats = run_jobs(
+        [p.job for p in pushes],
+        ParquetFile(),
+        workers=workers,
+        scheduler=scheduler,
+        force=force,
+        progress=progress,
+        desc="pushes",
+        unit="push",
+    )
+    results = {(p.scenario_name, p.index, p.backend): _result(stats.results[p.job.key]) for p in pushes}
+    samples, metrics, tidy = _tabulate(scenarios, pushes, results)
     _write_tables(out, samples, metrics, tidy)
     if report:
         from pushpose.reports import build_report
@@ -296,13 +239,16 @@ def run_scenarios(
         prov = _provenance(scenarios, chosen, command, started)
         prov["skipped"] = {f"{n} on {b}": r for n, b, r in skipped}
         build_report(out, samples, metrics, tidy, {sc.name: sc for sc in scenarios}, prov)
-    return RunResult(out, samples, metrics, computed=len(todo), reused=reused, skipped=skipped)
+    return RunResult(out, samples, metrics, computed=stats.computed, reused=stats.reused, skipped=skipped)
 
 
-def _tabulate(scenarios, backends, jobs, results, progress):
-    from tqdm import tqdm
+def _result(value: tuple[pd.DataFrame | None, dict[str, Any]]) -> tuple[str, pd.DataFrame | None, dict]:
+    table, meta = value
+    return meta["status"], table, meta
 
-    from pushpose.studies.compare import agreement, final_contact, sensitivity, tolerance_for
+
+def _tabulate(scenarios, jobs, results):
+    from pushpose.studies.compare import agreement, final_contact, tolerance_for
 
     by_name = {sc.name: sc for sc in scenarios}
     sample_rows = []
@@ -332,11 +278,6 @@ def _tabulate(scenarios, backends, jobs, results, progress):
         sample_rows.append(row)
     samples = pd.DataFrame(sample_rows)
 
-    # the analytic model's sensitivity of every sample, then the engine metrics
-    sens = {}
-    ref_jobs = [j for j in jobs if j.backend == REFERENCE]
-    for job in tqdm(ref_jobs, desc="sensitivity", unit="sample", disable=not progress, file=sys.stderr):
-        sens[(job.scenario_name, job.index)] = sensitivity(job.scenario)
     metric_rows = []
     for job in jobs:
         if job.backend == REFERENCE:
@@ -345,7 +286,7 @@ def _tabulate(scenarios, backends, jobs, results, progress):
         status, df, meta = results[(job.scenario_name, job.index, job.backend)]
         rstatus, rdf, rmeta = results[(job.scenario_name, job.index, REFERENCE)]
         tol = tolerance_for(sc, job.backend)
-        s = sens[(job.scenario_name, job.index)]
+        s = rmeta["sensitivity"]  # the analytic model's, computed with its push
         row = {
             "scenario": job.scenario_name,
             "sample": job.index,
@@ -354,9 +295,9 @@ def _tabulate(scenarios, backends, jobs, results, progress):
             "value": job.value if job.value is not None else math.nan,
             "status": status,
             "error": meta.get("error", "") if status != "ok" else "",
-            "sensitive": s.sensitive,
-            "sensitivity_deg_per_mm": s.value,
-            "events_change": s.events_change,
+            "sensitive": bool(s["sensitive"]),
+            "sensitivity_deg_per_mm": float(s["value"]),
+            "events_change": bool(s["events_change"]),
             "tolerance_u_max_deg": tol["u_max_deg"],
             "tolerance_theta_end_deg": tol["theta_end_deg"],
             "tolerance_position_end_m": tol["position_end_m"],
@@ -384,22 +325,8 @@ def _tabulate(scenarios, backends, jobs, results, progress):
             and row["position_end_m"] <= tol["position_end_m"]
         )
         metric_rows.append(row)
-    metrics = pd.DataFrame(metric_rows, columns=METRIC_COLUMNS)
-    cols = [
-        "scenario",
-        "sample",
-        "backend",
-        "t",
-        "finger_x",
-        "finger_y",
-        "x",
-        "y",
-        "theta",
-        "u",
-        "s",
-        "contact",
-        "normal_force",
-    ]
+    metrics = pd.DataFrame(metric_rows, columns=list(METRIC_COLUMNS))
+    cols = list(TRAJECTORY_COLUMNS)
     tidy = pd.concat(tidy_parts, ignore_index=True)[cols] if tidy_parts else pd.DataFrame(columns=cols)
     return samples, metrics, tidy
 

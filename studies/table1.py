@@ -8,17 +8,16 @@ symmetry). Failures are classified: ``ambiguous`` (several poses fit, the true o
 them), ``not_found`` (the true pose is not among the candidates) and ``numerical`` (a
 push or the sensing failed).
 
-Results are appended, one JSON line per test, to ``OUT/results/ROW.jsonl`` as they finish
-(flushed and fsynced), so a killed run resumes where it stopped; seeds depend only on
-(seed, row, index), so resumed and uninterrupted runs agree.
+Results are appended, one JSON line per test, to ``OUT/results/ROW-seedS.jsonl`` as they
+finish (flushed and fsynced, :class:`pushpose.jobs.JsonLines`), each with its key
+(:func:`record_key`: the package's source hash, row, seed, index and tolerances), so a killed
+run resumes where it stopped and a record made by other code is never reused; seeds depend
+only on (seed, row, index), so resumed and uninterrupted runs agree.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,14 +27,17 @@ import pandas as pd
 
 from pushpose.atomic import atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
+from pushpose.fingerprint import fingerprint
+from pushpose.jobs import Job, JsonLines, run_jobs
 
-__all__ = ["TOLERANCE_DEG", "TOLERANCE_LINE_M", "run_table1", "run_tests"]
+__all__ = ["TOLERANCE_DEG", "TOLERANCE_LINE_M", "record_key", "run_table1", "run_test", "run_tests"]
 
 #: Consistency tolerance for the noise-free simulated contacts, deg (m for a line finger):
 #: ten times the analytic model's default accuracy bound of 1e-4 deg, far above its measured
 #: 1e-7 deg error, so a true pose is never rejected for numerical noise.
 TOLERANCE_DEG = 1e-3
 TOLERANCE_LINE_M = 1e-5
+RECORD_FORMAT = 1
 
 CSV_COLUMNS = [
     "type",
@@ -102,34 +104,22 @@ def run_tests(row: str, seed: int, indices: Sequence[int]) -> list[dict[str, Any
     return out
 
 
-def _read_done(path: Path) -> dict[int, dict[str, Any]]:
-    done: dict[int, dict[str, Any]] = {}
-    if not path.exists():
-        return done
-    for line in path.read_text().splitlines():
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # a line cut by a kill: that test is run again
-        done[int(rec["index"])] = rec
-    return done
+def run_test(row: str, seed: int, index: int) -> dict[str, Any]:
+    """Job: test ``index`` of ``row`` (:func:`run_tests`)."""
+    return run_tests(row, seed, [index])[0]
 
 
-def _append(path: Path, records: list[dict[str, Any]]) -> None:
-    """Append one JSON line per record, flushed and fsynced; a line cut by an earlier kill
-    is first ended, so it stays alone (and unread) instead of corrupting the next record."""
-    cut = False
-    if path.exists() and path.stat().st_size > 0:
-        with path.open("rb") as fh:
-            fh.seek(-1, os.SEEK_END)
-            cut = fh.read(1) != b"\n"
-    with path.open("a", encoding="utf-8") as fh:
-        if cut:
-            fh.write("\n")
-        for rec in records:
-            fh.write(json.dumps(rec) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
+def record_key(row: str, seed: int, index: int) -> str:
+    """The fingerprint of one test's result (source hash, row, seed, index, tolerances)."""
+    return fingerprint(
+        "table1-test",
+        format=RECORD_FORMAT,
+        row=row,
+        seed=seed,
+        index=index,
+        tolerance_deg=TOLERANCE_DEG,
+        tolerance_line_m=TOLERANCE_LINE_M,
+    )
 
 
 def summarise(results: dict[str, dict[int, dict[str, Any]]], counts: dict[str, int]) -> pd.DataFrame:
@@ -197,10 +187,11 @@ def run_table1(
     chunk: int = 10,
     progress: bool = True,
 ) -> pd.DataFrame:
-    """Run (or resume) every row; write table1.csv and table1.md into ``out``."""
-    from dask.distributed import Client, LocalCluster, as_completed
-    from tqdm import tqdm
+    """Run (or resume) every row; write table1.csv and table1.md into ``out``.
 
+    The tests run through :func:`pushpose.jobs.run_jobs` (``chunk`` tests per task):
+    ``workers`` local processes (default one per core) or the Dask cluster at
+    ``scheduler``."""
     from pushpose.analytic.generators import ROWS
 
     counts = counts or {row: spec[3] for row, spec in ROWS.items()}
@@ -208,37 +199,31 @@ def run_table1(
         if row not in ROWS:
             raise ScenarioError(f"unknown Table 1 row '{row}' (known: {', '.join(ROWS)})", key="--rows")
     out = output_folder(out, "results")
-    paths = {row: out / "results" / f"{row}-seed{seed}.jsonl" for row in counts}
-    results = {row: _read_done(paths[row]) for row in counts}
-    todo = [(row, i) for row, n in counts.items() for i in range(n) if i not in results[row]]
+    jobs = {
+        (row, i): Job(
+            record_key(row, seed, i),
+            run_test,
+            (row, seed, i),
+            out / "results" / f"{row}-seed{seed}.jsonl",
+            label=f"{row}[{i}]",
+        )
+        for row, n in counts.items()
+        for i in range(n)
+    }
     t0 = time.perf_counter()
-    if todo:
-        cluster = None
-        if scheduler:
-            client = Client(scheduler)
-        else:
-            n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
-            client = Client(cluster)
-        try:
-            futures = []
-            for row in counts:
-                idx = [i for r, i in todo if r == row]
-                for k in range(0, len(idx), chunk):
-                    futures.append(client.submit(run_tests, row, seed, idx[k : k + chunk], pure=False))
-            bar = tqdm(total=len(todo), desc="table1", unit="test", disable=not progress, file=sys.stderr)
-            for fut in as_completed(futures):
-                recs = fut.result()
-                row = recs[0]["row"]
-                _append(paths[row], recs)
-                for r in recs:
-                    results[row][r["index"]] = r
-                bar.update(len(recs))
-            bar.close()
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    stats = run_jobs(
+        jobs.values(),
+        JsonLines(),
+        workers=workers,
+        scheduler=scheduler,
+        chunk=chunk,
+        progress=progress,
+        desc="table1",
+        unit="test",
+    )
+    results: dict[str, dict[int, dict[str, Any]]] = {row: {} for row in counts}
+    for (row, i), job in jobs.items():
+        results[row][i] = stats.results[job.key]
     wall = time.perf_counter() - t0
     table = summarise(results, counts)
     atomic_write_text(out / "table1.csv", table.to_csv(index=False))
