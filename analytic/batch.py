@@ -9,7 +9,6 @@ the GIL). It calls the same kernels as a single push: there is one copy of the p
 from __future__ import annotations
 
 import math
-import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -21,10 +20,10 @@ from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, START_OK, seeded_state
 from pushpose.analytic.model import PushModel
 from pushpose.analytic.solve import _FORMS
 from pushpose.geometry import EllipseShape, PolygonShape
+from pushpose.jobs import thread_budget
 
 __all__ = ["BatchResult", "initial_states", "push_many"]
 
-STATUS_OK = 0
 STATUS_NO_START = 10  # the start from rest failed (no convergence, or no push)
 
 
@@ -140,7 +139,9 @@ def push_many(
     """Push ``model``'s object from every initial contact ``s0`` (n,) and sample ``t_grid``.
 
     ``t_grid`` must start at 0. Settings as :class:`pushpose.analytic.backend.AnalyticSimulator`;
-    ``threads`` defaults to one per core.
+    ``threads`` defaults to this process's budget (:func:`pushpose.jobs.thread_budget`:
+    one per core, or the job layer's share in a worker, so workers x threads never exceeds
+    the cores).
     """
     s0 = np.ascontiguousarray(s0, dtype=float)
     t_grid = np.ascontiguousarray(t_grid, dtype=float)
@@ -165,7 +166,7 @@ def push_many(
         start_delay,
     )
     outs = (U, TH, X, YY, status)
-    n_threads = max(1, min(threads or os.cpu_count() or 1, n // 8 or 1))
+    n_threads = max(1, min(threads or thread_budget(), n // 8 or 1))
     if n_threads == 1:
         _run_batch(*args, 0, n, *outs)
     else:

@@ -11,10 +11,7 @@ candidates at a fraction of its cost.
 
 from __future__ import annotations
 
-import hashlib
 import io
-import json
-import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -26,6 +23,7 @@ from pushpose.analytic.batch import push_many
 from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.sensing import SenseResult, check_contacts, scan_grid, sense_model
 from pushpose.atomic import atomic_write_bytes
+from pushpose.fingerprint import cache_root, fingerprint
 from pushpose.scenario import Scenario
 
 __all__ = ["SenseTable", "cache_dir", "sense_with_table", "table_for"]
@@ -34,10 +32,8 @@ TABLE_FORMAT = 1
 
 
 def cache_dir() -> Path:
-    """Where tables are cached: $PUSHPOSE_CACHE, else ~/.cache/pushpose/tables."""
-    env = os.environ.get("PUSHPOSE_CACHE")
-    base = Path(env) if env else Path.home() / ".cache" / "pushpose"
-    return base / "tables"
+    """Where tables are cached: $PUSHPOSE_CACHE, else ~/.cache/pushpose, then /tables."""
+    return cache_root() / "tables"
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,13 +103,11 @@ class SenseTable:
 
 
 def table_key(model: PushModel, per_metre: float, dt: float, settings: dict) -> str:
-    """Hash of everything a table depends on (the start s0 is not among them)."""
-    import pushpose
-
+    """The fingerprint (:func:`pushpose.fingerprint.fingerprint`: the package's source hash
+    included) of everything a table depends on (the start s0 is not among them)."""
     sc: Scenario = model.scenario
     payload = {
         "format": TABLE_FORMAT,
-        "version": pushpose.__version__,
         "object": asdict(sc.object),
         "finger": asdict(sc.finger),
         "plane": asdict(sc.plane),
@@ -123,9 +117,9 @@ def table_key(model: PushModel, per_metre: float, dt: float, settings: dict) -> 
         "u0": float(model.y0[6]),
         "per_metre": per_metre,
         "dt": dt,
-        "settings": sorted(settings.items()),
+        "settings": settings,
     }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:24]
+    return fingerprint("sense-table", **payload)
 
 
 def table_for(

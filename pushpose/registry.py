@@ -69,11 +69,6 @@ def _targets() -> dict[str, tuple[str, str, str]]:
     return out
 
 
-def backend_names() -> list[str]:
-    """Names of every known backend, available or not."""
-    return sorted(_targets())
-
-
 def get_backend(name: str) -> type:
     """The backend class registered as ``name``, imported on first use.
 

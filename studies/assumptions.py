@@ -19,8 +19,8 @@ Cases (each a function scenario -> scenario giving the truth, and the models):
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
-import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -28,6 +28,8 @@ import numpy as np
 import pandas as pd
 
 from pushpose.atomic import atomic_write, atomic_write_text, output_folder
+from pushpose.fingerprint import fingerprint, scenario_identity
+from pushpose.jobs import Job, JsonFile, run_jobs
 from pushpose.scenario import ContactSpec, Scenario, load_scenario
 
 __all__ = ["CASES", "run_assumption_costs"]
@@ -74,10 +76,75 @@ def cases() -> dict[str, dict[str, Transform]]:
 CASES = cases
 
 
-def _sense_one(model_sc: Scenario, table, contacts, tolerance_deg: float):
-    from pushpose.analytic.table import sense_with_table
+_TABLES: dict[str, object] = {}
 
-    return sense_with_table(model_sc, contacts, tolerance=tolerance_deg, table=table)
+
+def _table(sc: Scenario):
+    """The sensing table of model ``sc``, once per process (from the disk cache when built)."""
+    from pushpose.analytic.model import build_model
+    from pushpose.analytic.table import table_for
+
+    key = repr(scenario_identity(sc))
+    if key not in _TABLES:
+        _TABLES[key] = table_for(build_model(sc))
+    return _TABLES[key]
+
+
+def sample_costs(
+    case: str,
+    truth_sc: Scenario,
+    models: dict[str, Scenario],
+    i: int,
+    s0: float,
+    sigmas_deg: Sequence[float],
+    seed: int,
+) -> list[dict]:
+    """Job: sample ``i`` (initial contact ``s0``, m) of ``case``: the truth's push felt with
+    noise of each sigma, sensed by each model; one record per (sigma, model). No record
+    when the truth's push fails or loses contact (nothing to sense)."""
+    from pushpose.analytic.model import build_model
+    from pushpose.analytic.sensing import Candidate, pose_distance, same_pose
+    from pushpose.analytic.solve import solve_push
+    from pushpose.analytic.table import sense_with_table
+    from pushpose.errors import BackendError, ScenarioError
+
+    try:
+        tm = build_model(truth_sc, s0=float(s0))
+        T = truth_sc.duration
+        sol = solve_push(tm, t_grid=np.array([0.0, T / 2, T]))
+    except (BackendError, ScenarioError):
+        return []
+    if len(sol.t) < 3 or np.any(sol.modes == 3):
+        return []  # the push lost contact: nothing to sense
+    x, y, th = tm.pose0
+    truth = Candidate(float(s0), float(x), float(y), math.degrees(th), (0.0,))
+    clean = np.degrees(sol.Y[1:, 6])
+    rows = []
+    for sigma in sigmas_deg:
+        rng = np.random.default_rng([seed, i, round(sigma * 1000)])
+        felt = clean + rng.normal(0.0, sigma, 2) if sigma > 0 else clean
+        contacts = [(T / 2, float(felt[0])), (T, float(felt[1]))]
+        tol = max(0.05, 3 * sigma)
+        for name, msc in models.items():
+            rec = {"case": case, "model": name, "sigma_deg": sigma, "sample": i, "s0": float(s0)}
+            try:
+                res = sense_with_table(msc, contacts, tolerance=tol, table=_table(msc))
+            except ScenarioError:  # the felt contact is impossible for this model
+                res = None
+            if res is None or not res.candidates:
+                rec.update(outcome="none", pose_error_mm=math.nan, theta_error_deg=math.nan)
+            else:
+                mm = build_model(msc)
+                best = res.candidates[0]
+                dist, ang = pose_distance(best, truth, mm.shape.symmetry_order())
+                ok = res.status == "unique" and same_pose(best, truth, mm)
+                rec.update(
+                    outcome="success" if ok else res.status,
+                    pose_error_mm=1e3 * dist,
+                    theta_error_deg=ang,
+                )
+            rows.append(rec)
+    return json.loads(json.dumps(rows))  # as the stored file gives it back
 
 
 def run_assumption_costs(
@@ -88,69 +155,52 @@ def run_assumption_costs(
     samples: int = 30,
     seed: int = 0,
     progress: bool = True,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> pd.DataFrame:
     """Run every case; write assumptions.csv (per sample), assumptions_summary.csv/.md and
-    assumptions.png into ``out``. Returns the summary."""
-    from tqdm import tqdm
+    assumptions.png into ``out``. Returns the summary.
 
+    One job per (case, sample) (:func:`sample_costs`) through :func:`pushpose.jobs.run_jobs`
+    (``workers`` local processes, default one per core, or the Dask cluster at
+    ``scheduler``), each kept in ``out/jobs`` for reuse. The models' sensing tables are
+    built here first (and cached on disk), so local workers only load them."""
     from pushpose.analytic.model import build_model
-    from pushpose.analytic.sensing import Candidate, pose_distance, same_pose
-    from pushpose.analytic.solve import solve_push
-    from pushpose.analytic.table import table_for
-    from pushpose.errors import BackendError, ScenarioError
 
     out = output_folder(out)
     base = dataclasses.replace(load_scenario(scenario), sweep=None)
     shape_perimeter = build_model(base).shape.perimeter
     s_values = np.linspace(0.0, shape_perimeter, samples, endpoint=False) + 0.37 * shape_perimeter / samples
-    rows = []
-    all_cases = cases()
-    total = sum(len(c) - 1 for c in all_cases.values()) * len(s_values) * len(sigmas_deg)
-    bar = tqdm(total=total, desc="assumptions", unit="query", disable=not progress, file=sys.stderr)
-    for case, transforms in all_cases.items():
+    sigmas = [float(x) for x in sigmas_deg]
+    jobs = []
+    for case, transforms in cases().items():
         truth_sc = transforms["truth"](base)
         models = {name: fn(base) for name, fn in transforms.items() if name != "truth"}
-        tables = {name: table_for(build_model(sc)) for name, sc in models.items()}
+        for msc in models.values():
+            _table(msc)
         for i, s0 in enumerate(s_values):
-            try:
-                tm = build_model(truth_sc, s0=float(s0))
-                T = truth_sc.duration
-                sol = solve_push(tm, t_grid=np.array([0.0, T / 2, T]))
-            except (BackendError, ScenarioError):
-                bar.update(len(models) * len(sigmas_deg))
-                continue
-            if len(sol.t) < 3 or np.any(sol.modes == 3):
-                bar.update(len(models) * len(sigmas_deg))
-                continue  # the push lost contact: nothing to sense
-            x, y, th = tm.pose0
-            truth = Candidate(float(s0), float(x), float(y), math.degrees(th), (0.0,))
-            clean = np.degrees(sol.Y[1:, 6])
-            for sigma in sigmas_deg:
-                rng = np.random.default_rng([seed, i, round(sigma * 1000)])
-                felt = clean + rng.normal(0.0, sigma, 2) if sigma > 0 else clean
-                contacts = [(T / 2, float(felt[0])), (T, float(felt[1]))]
-                tol = max(0.05, 3 * sigma)
-                for name, msc in models.items():
-                    rec = {"case": case, "model": name, "sigma_deg": sigma, "sample": i, "s0": float(s0)}
-                    try:
-                        res = _sense_one(msc, tables[name], contacts, tol)
-                    except ScenarioError:  # the felt contact is impossible for this model
-                        res = None
-                    if res is None or not res.candidates:
-                        rec.update(outcome="none", pose_error_mm=math.nan, theta_error_deg=math.nan)
-                    else:
-                        mm = build_model(msc)
-                        best = res.candidates[0]
-                        dist, ang = pose_distance(best, truth, mm.shape.symmetry_order())
-                        ok = res.status == "unique" and same_pose(best, truth, mm)
-                        rec.update(
-                            outcome="success" if ok else res.status,
-                            pose_error_mm=1e3 * dist,
-                            theta_error_deg=ang,
-                        )
-                    rows.append(rec)
-                    bar.update()
-    bar.close()
+            args = (case, truth_sc, models, i, float(s0), sigmas, int(seed))
+            key = fingerprint(
+                "assumptions-sample",
+                case=case,
+                truth=scenario_identity(truth_sc),
+                models={n: scenario_identity(m) for n, m in models.items()},
+                sample=i,
+                s0=float(s0),
+                sigmas_deg=sigmas,
+                seed=int(seed),
+            )
+            jobs.append(Job(key, sample_costs, args, out / "jobs" / f"{case}-{i:03d}-{key[:16]}.json"))
+    stats = run_jobs(
+        jobs,
+        JsonFile(),
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        desc="assumptions",
+        unit="sample",
+    )
+    rows = [rec for job in jobs for rec in stats.results[job.key]]
     per_sample = pd.DataFrame(rows)
     summary = (
         per_sample.groupby(["case", "model", "sigma_deg"], sort=False)

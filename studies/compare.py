@@ -80,21 +80,6 @@ def agreement(ref: pd.DataFrame, eng: pd.DataFrame) -> dict[str, float]:
     }
 
 
-def error_series(ref: pd.DataFrame, eng: pd.DataFrame) -> pd.DataFrame:
-    """|du|, |dtheta| and centroid distance against time, for plots (columns t, du, dtheta, dpos)."""
-    m = _aligned(ref, eng)
-    both = (m["contact_a"] != "none") & (m["contact_e"] != "none")
-    du = np.where(both, np.abs(m["u_e"] - m["u_a"]), np.nan)
-    return pd.DataFrame(
-        {
-            "t": m["t_a"],
-            "du": du,
-            "dtheta": np.abs(m["theta_e"] - m["theta_a"]),
-            "dpos": np.hypot(m["x_e"] - m["x_a"], m["y_e"] - m["y_a"]),
-        }
-    )
-
-
 @dataclass(frozen=True)
 class Sensitivity:
     """d u_end / d s0 of the analytic model (deg per mm; m per mm for a line finger), the
