@@ -262,7 +262,9 @@ def connect(scheduler: str) -> Any:
     from distributed import Client
 
     # distributed logs every failed connection attempt at ERROR: the one-line error says it
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL)
     try:
         client = Client(scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
@@ -271,7 +273,7 @@ def connect(scheduler: str) -> Any:
             f"cannot reach the Dask scheduler {scheduler!r}: {reason}", key="--scheduler"
         ) from None
     finally:
-        logging.getLogger("distributed").setLevel(logging.WARNING)
+        log.setLevel(level)
     try:
         client.wait_for_workers(1, timeout=WORKER_TIMEOUT_S)
     except (OSError, TimeoutError) as exc:
@@ -419,7 +421,7 @@ def _run_dask(scheduler: str, batches: list[list[Job]], finish: Callable[..., No
             fut = client.submit(_run_batch, _calls(b), shares, pure=False)
             futures[fut.key] = (fut, b)
         try:
-            for fut in as_completed([f for f, _ in futures.values()]):
+            for fut in as_completed([f for f, _ in futures.values()], loop=client.loop):
                 finish(futures[fut.key][1], fut.result(), f"Dask worker of {scheduler}")
         except BaseException:
             client.cancel([f for f, _ in futures.values()])

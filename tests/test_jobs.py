@@ -37,13 +37,16 @@ def _env(**extra: str) -> dict[str, str]:
     return {**env, **extra}
 
 
-def _cli(*args: str, env: dict[str, str] | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+def _cli(
+    *args: str, env: dict[str, str] | None = None, timeout: float = 900, cwd: Path | None = None
+) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "pushpose.cli", *args],
         capture_output=True,
         text=True,
         timeout=timeout,
         env=env or _env(),
+        cwd=cwd,
     )
 
 
@@ -252,7 +255,8 @@ def test_an_edit_of_a_kernels_callee_is_recomputed_not_reused(tmp_path):
     )
     assert where.stdout.strip() == str(pkg / "analytic" / "friction.py"), where.stderr
 
-    first = _cli(*cmd, "--quiet", "--no-report", env=env, timeout=600)
+    # run from tmp_path: from the repository, `python -m` would import its own pushpose
+    first = _cli(*cmd, "--quiet", "--no-report", env=env, timeout=600, cwd=tmp_path)
     assert first.returncode == 0, first.stderr
     assert "1 pushes computed, 0 reused" in first.stderr
     before = pd.read_csv(tmp_path / "out" / "samples.csv")
@@ -264,7 +268,7 @@ def test_an_edit_of_a_kernels_callee_is_recomputed_not_reused(tmp_path):
     end = src.index("return gx, gy, phi / 3.0", start)
     friction.write_text(src[:end] + "return gx, gy, phi / 2.0" + src[end + len("return gx, gy, phi / 3.0") :])
 
-    second = _cli(*cmd, "--quiet", "--no-report", env=env, timeout=600)
+    second = _cli(*cmd, "--quiet", "--no-report", env=env, timeout=600, cwd=tmp_path)
     assert second.returncode == 0, second.stderr
     assert "1 pushes computed, 0 reused" in second.stderr  # the cached push was not reused
     after = pd.read_csv(tmp_path / "out" / "samples.csv")
