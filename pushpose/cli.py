@@ -494,6 +494,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        if getattr(args, "scheduler", None):  # before any work: a one-line error within seconds
+            from pushpose.jobs import check_scheduler
+
+            check_scheduler(args.scheduler)
         return int(args.func(args))
     except ScenarioError as exc:
         print(f"pushpose: error: {exc}", file=sys.stderr)

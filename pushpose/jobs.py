@@ -51,6 +51,7 @@ __all__ = [
     "ParquetFile",
     "RunStats",
     "Store",
+    "check_scheduler",
     "check_workers",
     "run_jobs",
     "thread_budget",
@@ -208,7 +209,20 @@ def _cap_threads(n: int) -> None:
 
 
 def _worker_init(threads: int) -> None:
+    """Local pool worker: cap the threads, and exit when the parent dies (a killed run
+    leaves no worker behind)."""
+    import threading
+    import time
+
     _cap_threads(threads)
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="pushpose-parent-watch", daemon=True).start()
 
 
 def _run_batch(
@@ -260,6 +274,12 @@ def connect(scheduler: str) -> Any:
     import logging
 
     from distributed import Client
+    from distributed.comm import get_address_host_port
+
+    try:
+        get_address_host_port(scheduler)
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(f"not a scheduler address (tcp://HOST:PORT): {exc}", key="--scheduler") from None
 
     # distributed logs every failed connection attempt at ERROR: the one-line error says it
     log = logging.getLogger("distributed")
@@ -282,6 +302,11 @@ def connect(scheduler: str) -> Any:
             f"the Dask scheduler {scheduler!r} has no worker ({type(exc).__name__})", key="--scheduler"
         ) from None
     return client
+
+
+def check_scheduler(scheduler: str) -> None:
+    """Fail fast: the one-line error of :func:`connect` before any work is done."""
+    connect(scheduler).close()
 
 
 def _dask_thread_shares(client: Any) -> dict[str, int]:

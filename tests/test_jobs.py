@@ -272,9 +272,16 @@ def test_an_edit_of_a_kernels_callee_is_recomputed_not_reused(tmp_path):
     assert second.returncode == 0, second.stderr
     assert "1 pushes computed, 0 reused" in second.stderr  # the cached push was not reused
     after = pd.read_csv(tmp_path / "out" / "samples.csv")
-    # ... and the new friction ran: a larger resisting torque turns the triangle differently
-    assert before["status"].eq("ok").all() and after["status"].eq("ok").all()
-    assert abs(after["theta_end_deg"].iloc[0] - before["theta_end_deg"].iloc[0]) > 1e-3
+    # ... and the new friction ran. The code is deterministic (a rerun of unchanged code
+    # reproduces its push bit for bit, and is reused above), so any change of the outcome
+    # shows the edited machine code ran: a larger resisting torque turns the triangle
+    # differently, or makes the push fail
+    assert before["status"].iloc[0] == "ok", before["error"].iloc[0]
+    b, a = before.iloc[0], after.iloc[0]
+    changed = a["status"] != b["status"] or a["theta_end_deg"] != b["theta_end_deg"]
+    assert changed, "the edited friction gave the old result: stale machine code ran"
+    if a["status"] != "ok":  # the edit's failure, not the install's
+        assert "Error" in a["error"] and "Import" not in a["error"], a["error"]
     assert len(list((tmp_path / "cache" / "numba").iterdir())) == 2  # one folder per source
 
 
