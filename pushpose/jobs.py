@@ -382,8 +382,8 @@ def run_jobs(
         if theirs != here:
             raise ScenarioError(
                 f"{where} runs another pushpose source (hash {theirs[:12]}, here {here[:12]}): "
-                "install the same code on every worker",
-                key="--scheduler",
+                "install the same code on every worker (and do not edit it during a run)",
+                key="--scheduler" if scheduler else "--workers",
             )
         for job, value in zip(batch, values, strict=True):
             store.save(job, value)
