@@ -23,8 +23,10 @@ def test_engine_recipes_follow_their_settings():
     assert MujocoSimulator(support="spheres", cone="pyramidal").recipe() == (
         "naive: MuJoCo spheres rigid on the object, pyramidal cone, N = 256, dt = 0.001 s"
     )
-    assert PymunkSimulator().recipe().startswith(
-        "pymunk contacts + implicit support friction solved by this project"
+    assert (
+        PymunkSimulator()
+        .recipe()
+        .startswith("pymunk contacts + implicit support friction solved by this project")
     )
     assert PymunkSimulator(support="pivots").recipe().startswith("naive: pymunk PivotJoints")
     assert "split from the contact solve" in PymunkSimulator(coupling="none").recipe()
