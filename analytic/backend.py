@@ -7,16 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from pushpose.analytic.integrator import (
-    EV_CONTACT_LOST,
-    EV_EDGE_TO_VERTEX,
-    EV_OFF_END,
-    EV_REST,
-    EV_SLIDE_TO_STICK,
-    EV_SLIP_REVERSAL,
-    EV_STICK_TO_SLIDE,
-    EV_VERTEX_TO_EDGE,
-)
+from pushpose.analytic.integrator import EV_NAMES, EV_STICK_TO_SLIDE
 from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.solve import PushSolution, solve_push
 from pushpose.geometry import EllipseShape, rot
@@ -27,24 +18,14 @@ from pushpose.trajectory import Event, Trajectory
 __all__ = ["AnalyticSimulator", "solution_to_trajectory"]
 
 _MODE_NAMES = {0: "edge", 1: "vertex", 2: "smooth", 3: "none"}
-_EVENT_NAMES = {
-    EV_EDGE_TO_VERTEX: "edge_to_vertex",
-    EV_VERTEX_TO_EDGE: "vertex_to_edge",
-    EV_CONTACT_LOST: "contact_lost",
-    EV_OFF_END: "off_finger_end",
-    EV_REST: "at_rest",
-    EV_STICK_TO_SLIDE: "stick_to_slide",
-    EV_SLIDE_TO_STICK: "slide_to_stick",
-    EV_SLIP_REVERSAL: "slip_reversal",
-}
 _FRICTION_NAMES = {0: "frictionless", 1: "sliding +", -1: "sliding -", 2: "sticking"}
 _FINGER_CONTACT = {0: "", 1: "slide", -1: "slide", 2: "stick"}
 
 
-def _mode_label(code: int) -> str:
-    mode, k1 = divmod(int(code), 100000)
-    name = _MODE_NAMES.get(mode, "?")
-    return name if mode in (2, 3) else f"{name} {k1 - 1}"
+def _mode_label(mode: int, k: int) -> str:
+    """'edge 2', 'vertex 0', 'smooth' or 'none'."""
+    name = _MODE_NAMES.get(int(mode), "?")
+    return name if mode in (2, 3) else f"{name} {int(k)}"
 
 
 def _overlaps(model: PushModel, finger_xy: np.ndarray, pose: np.ndarray) -> bool:
@@ -70,12 +51,15 @@ def solution_to_trajectory(sol: PushSolution, backend: str = "analytic") -> Traj
     Y, modes, lams, phis, fss = model.to_contract(sol.Y), sol.modes, sol.lams, sol.phis, sol.fss
     n = len(sol.t)
     events = []
-    for t, kind, a, b in zip(sol.ev_t, sol.ev_kind, sol.ev_from, sol.ev_to, strict=True):
+    ev = sol.events
+    for i, kind in enumerate(ev.kind):
         if kind >= EV_STICK_TO_SLIDE:
-            detail = f"{_FRICTION_NAMES[int(a)]} -> {_FRICTION_NAMES[int(b)]}"
+            detail = f"{_FRICTION_NAMES[int(ev.fs_from[i])]} -> {_FRICTION_NAMES[int(ev.fs_to[i])]}"
         else:
-            detail = f"{_mode_label(a)} -> {_mode_label(b)}"
-        events.append(Event(float(t), _EVENT_NAMES[int(kind)], detail))
+            detail = (
+                f"{_mode_label(ev.mode_from[i], ev.k_from[i])} -> {_mode_label(ev.mode_to[i], ev.k_to[i])}"
+            )
+        events.append(Event(float(ev.t[i]), EV_NAMES[int(kind)], detail))
     finger_xy = model.motion.position(sol.t)
     free = modes == 3
     if np.any(free):
@@ -158,8 +142,9 @@ class AnalyticSimulator(PushSimulator):
             "start_delay",
             1e-9,
             "s",
-            "time at which the integration is seeded from the start-from-rest accelerations",
-            minimum=0.0,
+            "time at which the integration is seeded from the start-from-rest accelerations "
+            "(positive: exactly at rest the velocity gives no friction direction)",
+            minimum=1e-12,
         ),
         Setting("max_steps", 200000, "", "integrator step limit (a failure beyond it)", minimum=1),
     )

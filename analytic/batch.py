@@ -19,7 +19,7 @@ from numba import njit
 from pushpose.analytic.integrator import integrate
 from pushpose.analytic.kernels import EDGE, FREE, SMOOTH, START_OK, seeded_state, start_from_rest
 from pushpose.analytic.model import PushModel
-from pushpose.analytic.solve import _FORMS
+from pushpose.analytic.solve import _FORMS, check_start_delay
 from pushpose.geometry import EllipseShape, PolygonShape
 
 __all__ = ["BatchResult", "initial_states", "push_many"]
@@ -108,10 +108,10 @@ def _run_batch(
         res = integrate(
             arrays, form, y, modes[i], ks[i], fs0, delay, t_grid, rtol, atol, h_max, line_half, max_steps
         )
-        Yo = res[0]
-        mo = res[1]
-        nfill = res[6]
-        status[i] = res[12]
+        Yo = res.Y
+        mo = res.modes
+        nfill = res.n_filled
+        status[i] = res.status
         U[i, 0] = y0[6]
         TH[i, 0] = y0[2]
         X[i, 0] = y0[0]
@@ -142,6 +142,7 @@ def push_many(
     ``t_grid`` must start at 0. Settings as :class:`pushpose.analytic.backend.AnalyticSimulator`;
     ``threads`` defaults to one per core.
     """
+    check_start_delay(start_delay)
     s0 = np.ascontiguousarray(s0, dtype=float)
     t_grid = np.ascontiguousarray(t_grid, dtype=float)
     if t_grid[0] != 0.0:

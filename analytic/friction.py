@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -52,6 +53,7 @@ from pushpose.geometry import EllipseShape, ObjectShape, PolygonShape
 __all__ = [
     "FAR_FIELD",
     "FrictionData",
+    "FrictionPacked",
     "friction_data",
     "friction_density",
     "friction_eval",
@@ -79,6 +81,20 @@ OBJ_LINEAR = 3
 _NO_DENSITY = np.zeros(4)
 
 
+class FrictionPacked(NamedTuple):
+    """The fields of :class:`FrictionData` as the compiled kernels take them (a named tuple,
+    which numba reads by field name at no cost; see :class:`FrictionData` for units)."""
+
+    kind: int
+    verts: Array
+    area_pts: Array
+    area_w: Array
+    radius: float
+    gl_x: Array
+    gl_w: Array
+    dens: Array
+
+
 @dataclass(frozen=True, eq=False)
 class FrictionData:
     """Arrays the compiled kernel needs for one shape.
@@ -103,14 +119,14 @@ class FrictionData:
     gl_w: Array
     dens: Array = field(default_factory=lambda: np.zeros(4))
 
-    def packed(self) -> tuple:
-        """The tuple :func:`friction_eval` takes (what the compiled model carries)."""
-        return (
-            self.kind,
+    def packed(self) -> FrictionPacked:
+        """The named tuple :func:`friction_eval` takes (what the compiled model carries)."""
+        return FrictionPacked(
+            int(self.kind),
             self.verts,
             self.area_pts,
             self.area_w,
-            self.radius,
+            float(self.radius),
             self.gl_x,
             self.gl_w,
             np.ascontiguousarray(self.dens, dtype=float),
@@ -435,8 +451,10 @@ def friction_kernel(kind, verts, area_pts, area_w, radius, gl_x, gl_w, vbx, vby,
 
 @njit(cache=True)
 def friction_eval(fr, vbx, vby, w):
-    """:func:`friction_density` on the packed tuple ``fr`` = :meth:`FrictionData.packed`."""
-    return friction_density(fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], vbx, vby, w)
+    """:func:`friction_density` on ``fr`` = :meth:`FrictionData.packed` (a :class:`FrictionPacked`)."""
+    return friction_density(
+        fr.kind, fr.verts, fr.area_pts, fr.area_w, fr.radius, fr.gl_x, fr.gl_w, fr.dens, vbx, vby, w
+    )
 
 
 def friction_integrals(

@@ -26,11 +26,12 @@ scalar "crossed" with a vector means omega J v):
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from pushpose.analytic.friction import friction_eval
+from pushpose.analytic.friction import FrictionPacked, friction_eval
 
 EDGE = 0
 VERTEX = 1
@@ -51,6 +52,40 @@ FS_STICK = 2
 
 #: The paper formulation hands over to the multiplier form below this |beta_hat'.beta| / eta.
 PAPER_SWITCH = 0.05
+
+
+class KernelModel(NamedTuple):
+    """A scenario as the compiled kernels take it (built by
+    :func:`pushpose.analytic.model.build_model`; numba types it as a named tuple, so fields
+    are read by name at no cost). Lengths in the kernel frame (origin at the centre of mass).
+    """
+
+    #: FINGER_DISC, FINGER_ELLIPSE or FINGER_LINE
+    finger_kind: int
+    #: (4,) (p1, p2, cos angle, sin angle), see :func:`finger_curve`
+    finger_params: np.ndarray
+    #: 0 polygon, 1 ellipse
+    object_kind: int
+    #: (n, 2) polygon vertices, m; an ellipse's semi-axes (1, 2), m
+    verts: np.ndarray
+    #: (n + 1,) arc length at each polygon vertex, m (zeros for an ellipse)
+    S: np.ndarray
+    #: the support-friction quadrature (:class:`pushpose.analytic.friction.FrictionPacked`)
+    friction: FrictionPacked
+    #: squared radius of gyration about the centre of mass, m^2
+    eta2: float
+    #: plane mu g / area, 1/s^2
+    mug_over_area: float
+    #: (m + 1,) times of the finger motion's segment breaks, s
+    breaks: np.ndarray
+    #: (m, 2) finger acceleration per segment, m/s^2
+    acc: np.ndarray
+    #: (m, 2) finger position at each segment's start, m
+    p0: np.ndarray
+    #: (m, 2) finger velocity at each segment's start, m/s
+    v0: np.ndarray
+    #: Coulomb coefficient at the finger contact
+    mu_c: float
 
 
 @njit(cache=True)
@@ -156,17 +191,6 @@ def support_friction(fr, mug_over_area, theta, vx, vy, w):
 
 
 @njit(cache=True)
-def contact_rhs(t, y, mode, k, model, form, out):
-    """Time derivative of the state for a frictionless finger contact; returns lambda.
-
-    ``out`` (8,) receives dy/dt. ``model`` is the tuple built by
-    :func:`pushpose.analytic.model.build_model`. lambda is the normal force per unit mass
-    (m/s^2); contact breaks when it falls to 0 (the paper's (5)).
-    """
-    return contact_dynamics(t, y, mode, k, FS_NONE, model, form, out)[0]
-
-
-@njit(cache=True)
 def contact_dynamics(t, y, mode, k, fs, model, form, out):
     """Time derivative of the state; returns (lambda, phi, slip, consistent).
 
@@ -179,7 +203,20 @@ def contact_dynamics(t, y, mode, k, fs, model, form, out):
     the object's contact point relative to the finger (m/s); consistent is 0.0 when the
     sliding equations have no solution pressing the contact (a Painleve-type case).
     """
-    fkind, fp, okind, verts, S, fr, eta2, mug_a, breaks, acc, p0, v0, mu_c = model
+    # every field read once, up front (numba then keeps them in registers)
+    fkind = model.finger_kind
+    fp = model.finger_params
+    okind = model.object_kind
+    verts = model.verts
+    S = model.S
+    fr = model.friction
+    eta2 = model.eta2
+    mug_a = model.mug_over_area
+    breaks = model.breaks
+    acc = model.acc
+    p0 = model.p0
+    v0 = model.v0
+    mu_c = model.mu_c
     theta = y[2]
     vx = y[3]
     vy = y[4]
@@ -306,13 +343,12 @@ def contact_dynamics(t, y, mode, k, fs, model, form, out):
 @njit(cache=True)
 def _gauss_objective(z, model, theta, mug_a):
     """Psi per unit mass and its gradient (3,) at z = (ax, ay, wdot), at rest."""
-    fr = model[5]
-    eta2 = model[6]
+    eta2 = model.eta2
     c = math.cos(theta)
     s = math.sin(theta)
     abx = c * z[0] + s * z[1]
     aby = -s * z[0] + c * z[1]
-    fbx, fby, tq, ph = friction_eval(fr, abx, aby, z[2])
+    fbx, fby, tq, ph = friction_eval(model.friction, abx, aby, z[2])
     psi = 0.5 * (z[0] * z[0] + z[1] * z[1] + eta2 * z[2] * z[2]) + mug_a * ph
     g0 = z[0] + mug_a * (c * fbx - s * fby)
     g1 = z[1] + mug_a * (s * fbx + c * fby)
@@ -323,15 +359,140 @@ def _gauss_objective(z, model, theta, mug_a):
 @njit(cache=True)
 def _start_geometry(y0, mode, k, model):
     """At the start: finger tangent alpha', its normal, and the contact point R beta (world)."""
-    fkind, fp, okind, verts, S = model[0], model[1], model[2], model[3], model[4]
     theta = y0[2]
-    _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(fkind, fp, y0[6])
-    bx, by, _, _, _, _ = object_curve(okind, verts, S, mode, k, y0[7])
+    _, _, a1x, a1y, _, _, nfx, nfy = finger_curve(model.finger_kind, model.finger_params, y0[6])
+    bx, by, _, _, _, _ = object_curve(model.object_kind, model.verts, model.S, mode, k, y0[7])
     c = math.cos(theta)
     sn = math.sin(theta)
     rx = c * bx - sn * by
     ry = sn * bx + c * by
     return a1x, a1y, nfx, nfy, rx, ry
+
+
+@njit(cache=True)
+def _gauss_gradient(z, model, theta, mug_a):
+    """grad Psi (3,) at z (m/s^2, m/s^2, m^2/s^2)."""
+    _, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
+    return np.array([g0, g1, g2])
+
+
+@njit(cache=True)
+def _gauss_hessian(z, model, theta, mug_a, step):
+    """Hessian (3, 3) of Psi at z: diag(1, 1, eta^2) on a frictionless plane, else central
+    differences (``step`` m/s^2 in the M-norm) of Psi's closed-form gradient, symmetrised."""
+    eta2 = model.eta2
+    hess = np.zeros((3, 3))
+    if mug_a == 0.0:
+        hess[0, 0] = 1.0
+        hess[1, 1] = 1.0
+        hess[2, 2] = eta2
+        return hess
+    for j in range(3):
+        hj = step if j < 2 else step / math.sqrt(eta2)
+        zp = z.copy()
+        zm = z.copy()
+        zp[j] += hj
+        zm[j] -= hj
+        hess[:, j] = (_gauss_gradient(zp, model, theta, mug_a) - _gauss_gradient(zm, model, theta, mug_a)) / (
+            2.0 * hj
+        )
+    return 0.5 * (hess + hess.T)
+
+
+@njit(cache=True)
+def _kkt_residual(z, lam, model, theta, mug_a, D, C, b, weights):
+    """Weighted residual (3 + m,) of grad Psi(z) = D lam, C^T z = b (every row m/s^2)."""
+    m = lam.shape[0]
+    g = _gauss_gradient(z, model, theta, mug_a)
+    r = np.empty(3 + m)
+    for i in range(3):
+        acc = g[i]
+        for j in range(m):
+            acc -= D[i, j] * lam[j]
+        r[i] = acc * weights[i]
+    for j in range(m):
+        r[3 + j] = (C[0, j] * z[0] + C[1, j] * z[1] + C[2, j] * z[2] - b[j]) * weights[3 + j]
+    return r
+
+
+@njit(cache=True)
+def _damped_newton(z, lam, model, theta, D, C, b, tol):
+    """Solve the start-from-rest conditions grad Psi(z) = D lam, C^T z = b by damped Newton.
+
+    ``z`` (3,) accelerations (ax, ay, wdot) and ``lam`` (m,) multipliers: the initial guess.
+    ``D`` (3, m) the directions of the contact forces in (force, torque) space, ``C`` (3, m)
+    and ``b`` (m,) the linear contact constraints on z. The Jacobian is exact except the
+    friction part of Psi's Hessian (central differences of its closed-form gradient); each
+    Newton step is halved until the residual norm falls (Armijo). Rows are weighted to
+    m/s^2 (torque row by 1/eta, constraint row j by 1/|C_j|_M^-1). Converged when the
+    residual norm <= ``tol`` (m/s^2), or stagnates at rounding below 1e3 ``tol``.
+    Returns (z, lam, iterations), iterations -1 when it did not converge.
+    """
+    mug_a = model.mug_over_area
+    eta2 = model.eta2
+    m = lam.shape[0]
+    n = 3 + m
+    weights = np.ones(n)
+    weights[2] = 1.0 / math.sqrt(eta2)
+    for j in range(m):
+        weights[3 + j] = 1.0 / math.sqrt(C[0, j] ** 2 + C[1, j] ** 2 + C[2, j] ** 2 / eta2)
+    scale = math.sqrt(z[0] * z[0] + z[1] * z[1] + eta2 * z[2] * z[2]) + 1e-300
+    r = _kkt_residual(z, lam, model, theta, mug_a, D, C, b, weights)
+    rn = math.sqrt(np.sum(r * r))
+    jac = np.zeros((n, n))
+    for j in range(m):
+        for i in range(3):
+            jac[i, 3 + j] = -D[i, j] * weights[i]
+            jac[3 + j, i] = C[i, j] * weights[3 + j]
+    iters = 0
+    while iters < 100:
+        if rn <= tol:
+            return z, lam, iters
+        hess = _gauss_hessian(z, model, theta, mug_a, 1e-6 * scale)
+        for i in range(3):
+            for j in range(3):
+                jac[i, j] = hess[i, j] * weights[i]
+        step = np.linalg.solve(jac, -r)
+        t = 1.0
+        improved = False
+        for _ in range(40):
+            zn = z + t * step[:3]
+            ln = lam + t * step[3:]
+            rnew = _kkt_residual(zn, ln, model, theta, mug_a, D, C, b, weights)
+            rnn = math.sqrt(np.sum(rnew * rnew))
+            if rnn < (1.0 - 1e-4 * t) * rn:
+                improved = True
+                break
+            t *= 0.5
+        if not improved:
+            break
+        z, lam, r, rn = zn, ln, rnew, rnn
+        iters += 1
+    return z, lam, (iters if rn <= 1e3 * tol else -1)
+
+
+@njit(cache=True)
+def _start_tolerance(model, z):
+    """Residual tolerance of the start from rest, m/s^2: rounding of |z| and of mu g."""
+    scale = math.sqrt(z[0] * z[0] + z[1] * z[1] + model.eta2 * z[2] * z[2]) + 1e-300
+    return 1e-12 * (scale + model.mug_over_area * model.friction.area_w.sum())
+
+
+@njit(cache=True)
+def _min_norm_point(C, b, eta2):
+    """The z (3,) of least M-norm (M = diag(1, 1, eta^2)) with C^T z = b, C (3, m), and its
+    multipliers (m,): the frictionless solution."""
+    m = C.shape[1]
+    minv = np.array([1.0, 1.0, 1.0 / eta2])
+    gram = np.zeros((m, m))
+    for i in range(m):
+        for j in range(m):
+            gram[i, j] = np.sum(C[:, i] * C[:, j] * minv)
+    lam = np.linalg.solve(gram, b)
+    z = np.zeros(3)
+    for j in range(m):
+        z += minv * C[:, j] * lam[j]
+    return z, lam
 
 
 @njit(cache=True)
@@ -341,98 +502,26 @@ def initial_accelerations(y0, mode, k, model):
     Gauss's principle with Coulomb friction: (a, wdot) minimises the strictly convex
     Psi = 1/2 (|a|^2 + eta^2 wdot^2) + (mu g / A) int |a + wdot J p| dA on the plane of the
     contact constraint alpha' x a + (alpha'.r) wdot = alpha' x a_f. Its stationarity
-    condition is the dynamics with friction opposing the acceleration field, which is the
-    paper's fixed point (16)-(18). Solved by damped Newton in the plane (2 unknowns).
-    ``iterations`` is negative when Newton did not converge.
+    condition (grad Psi along the constraint's normal) is the dynamics with friction opposing
+    the acceleration field, which is the paper's fixed point (16)-(18); solved by
+    :func:`_damped_newton` from the frictionless solution. ``iterations`` is negative when
+    Newton did not converge.
     """
-    eta2, mug_a, acc = model[6], model[7], model[9]
+    mug_a = model.mug_over_area
     theta = y0[2]
     a1x, a1y, nfx, nfy, rx, ry = _start_geometry(y0, mode, k, model)
-    afx = acc[0, 0]
-    afy = acc[0, 1]
-    cv = np.array([-a1y, a1x, a1x * rx + a1y * ry])
-    b0 = a1x * afy - a1y * afx
-    # frictionless solution: z = M^-1 c b0 / (c^T M^-1 c), M = diag(1, 1, eta^2)
-    minv = np.array([1.0, 1.0, 1.0 / eta2])
-    denom = np.sum(cv * cv * minv)
-    z = cv * minv * (b0 / denom)
-    # orthonormal basis of the constraint plane's directions
-    cn = cv / math.sqrt(np.sum(cv * cv))
-    e = np.array([1.0, 0.0, 0.0]) if abs(cn[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    n1 = e - np.sum(e * cn) * cn
-    n1 /= math.sqrt(np.sum(n1 * n1))
-    n2 = np.array(
-        [cn[1] * n1[2] - cn[2] * n1[1], cn[2] * n1[0] - cn[0] * n1[2], cn[0] * n1[1] - cn[1] * n1[0]]
-    )
-    scale = math.sqrt(z[0] * z[0] + z[1] * z[1] + eta2 * z[2] * z[2]) + 1e-300
-    # gradient terms are of size |z| and mu g: converge to rounding of those
-    gtol = 1e-12 * (scale + mug_a * model[5][3].sum())
-    iters = -1
+    afx = model.acc[0, 0]
+    afy = model.acc[0, 1]
+    C = np.empty((3, 1))
+    C[0, 0], C[1, 0], C[2, 0] = -a1y, a1x, a1x * rx + a1y * ry
+    b = np.array([a1x * afy - a1y * afx])
+    z, mult = _min_norm_point(C, b, model.eta2)
+    iters = 0
     if mug_a > 0.0:
-        psi, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
-        for it in range(100):
-            gr = np.array([g0 * n1[0] + g1 * n1[1] + g2 * n1[2], g0 * n2[0] + g1 * n2[1] + g2 * n2[2]])
-            gnorm = math.hypot(gr[0], gr[1])
-            if gnorm <= gtol:
-                iters = it
-                break
-            # Hessian in the plane by central differences of the gradient
-            h = 1e-6 * scale
-            hess = np.zeros((2, 2))
-            for j in range(2):
-                d = n1 if j == 0 else n2
-                _, p0_, p1_, p2_ = _gauss_objective(z + h * d, model, theta, mug_a)
-                _, m0_, m1_, m2_ = _gauss_objective(z - h * d, model, theta, mug_a)
-                dg0 = (p0_ - m0_) / (2 * h)
-                dg1 = (p1_ - m1_) / (2 * h)
-                dg2 = (p2_ - m2_) / (2 * h)
-                hess[0, j] = dg0 * n1[0] + dg1 * n1[1] + dg2 * n1[2]
-                hess[1, j] = dg0 * n2[0] + dg1 * n2[1] + dg2 * n2[2]
-            hs = 0.5 * (hess[0, 1] + hess[1, 0])
-            det = hess[0, 0] * hess[1, 1] - hs * hs
-            if det > 0.0 and hess[0, 0] > 0.0:
-                st0 = -(hess[1, 1] * gr[0] - hs * gr[1]) / det
-                st1 = -(-hs * gr[0] + hess[0, 0] * gr[1]) / det
-            else:
-                st0 = -gr[0]
-                st1 = -gr[1]
-            step = st0 * n1 + st1 * n2
-            slope = st0 * gr[0] + st1 * gr[1]
-            if slope >= 0.0:  # not a descent direction: fall back to the gradient
-                step = -(gr[0] * n1 + gr[1] * n2)
-                slope = -(gr[0] * gr[0] + gr[1] * gr[1])
-            # Armijo backtracking on Psi; when the predicted decrease is below Psi's rounding
-            # (the quadratic end game) the full step is taken if it reduces the gradient
-            tstep = 1.0
-            accepted = False
-            for _ in range(60):
-                zn = z + tstep * step
-                psin, q0, q1, q2 = _gauss_objective(zn, model, theta, mug_a)
-                if psin <= psi + 1e-4 * tstep * slope:
-                    accepted = True
-                    break
-                if -tstep * slope < 1e-13 * abs(psi):
-                    zn = z + step
-                    psin, q0, q1, q2 = _gauss_objective(zn, model, theta, mug_a)
-                    gn0 = q0 * n1[0] + q1 * n1[1] + q2 * n1[2]
-                    gn1 = q0 * n2[0] + q1 * n2[1] + q2 * n2[2]
-                    accepted = math.hypot(gn0, gn1) < gnorm
-                    break
-                tstep *= 0.5
-            if not accepted:
-                if gnorm <= 1e3 * gtol:  # stagnated at rounding level
-                    iters = it
-                break
-            z = zn
-            psi, g0, g1, g2 = psin, q0, q1, q2
-    else:
-        iters = 0
+        z, mult, iters = _damped_newton(z, mult, model, theta, C, C, b, _start_tolerance(model, z))
     # multiplier from the Newton equation along the finger normal
-    if mug_a > 0.0:
-        _, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
-        lam = g0 * nfx + g1 * nfy
-    else:
-        lam = z[0] * nfx + z[1] * nfy
+    _, g0, g1, _ = _gauss_objective(z, model, theta, mug_a)
+    lam = g0 * nfx + g1 * nfy
     return z[0], z[1], z[2], lam, iters
 
 
@@ -459,50 +548,23 @@ START_NO_CONVERGENCE = 3
 
 @njit(cache=True)
 def _stick_start(y0, mode, k, model):
-    """Gauss's principle on the line where both the normal and the no-slip constraints hold.
+    """Gauss's principle where both the normal and the no-slip constraints hold (a line in
+    z-space), by :func:`_damped_newton` from the constraints' least-norm point.
     Returns (ax, ay, wdot, lambda, phi, converged)."""
-    eta2, mug_a, acc = model[6], model[7], model[9]
+    mug_a = model.mug_over_area
     theta = y0[2]
     a1x, a1y, nfx, nfy, rx, ry = _start_geometry(y0, mode, k, model)
-    afx, afy = acc[0, 0], acc[0, 1]
-    cn = np.array([-a1y, a1x, a1x * rx + a1y * ry])
-    ct = np.array([a1x, a1y, -a1x * ry + a1y * rx])
-    bn = a1x * afy - a1y * afx
-    bt = a1x * afx + a1y * afy
-    # a point on the line (minimum M-norm) and its direction
-    minv = np.array([1.0, 1.0, 1.0 / eta2])
-    g11 = np.sum(cn * cn * minv)
-    g12 = np.sum(cn * ct * minv)
-    g22 = np.sum(ct * ct * minv)
-    det = g11 * g22 - g12 * g12
-    l1 = (bn * g22 - g12 * bt) / det
-    l2 = (g11 * bt - g12 * bn) / det
-    z = minv * (l1 * cn + l2 * ct)
-    d = np.array(
-        [cn[1] * ct[2] - cn[2] * ct[1], cn[2] * ct[0] - cn[0] * ct[2], cn[0] * ct[1] - cn[1] * ct[0]]
-    )
-    d /= math.sqrt(np.sum(d * d))
+    afx, afy = model.acc[0, 0], model.acc[0, 1]
+    C = np.empty((3, 2))
+    C[0, 0], C[1, 0], C[2, 0] = -a1y, a1x, a1x * rx + a1y * ry  # normal: alpha' x a + ...
+    C[0, 1], C[1, 1], C[2, 1] = a1x, a1y, -a1x * ry + a1y * rx  # no slip: alpha' . (a + wdot J r)
+    b = np.array([a1x * afy - a1y * afx, a1x * afx + a1y * afy])
+    z, mult = _min_norm_point(C, b, model.eta2)
     converged = True
     if mug_a > 0.0:
-        # 1-D Newton on dPsi/dxi (Psi is strictly convex along the line)
-        scale = math.sqrt(np.sum(z * z * np.array([1.0, 1.0, eta2]))) + 1e-300
-        gscale = scale + mug_a * model[5][3].sum()
-        gd = 1e300
-        for _ in range(100):
-            _, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
-            gd = g0 * d[0] + g1 * d[1] + g2 * d[2]
-            if abs(gd) <= 1e-12 * gscale:
-                break
-            h = 1e-6 * scale
-            _, p0, p1, p2 = _gauss_objective(z + h * d, model, theta, mug_a)
-            _, m0, m1, m2 = _gauss_objective(z - h * d, model, theta, mug_a)
-            curv = ((p0 - m0) * d[0] + (p1 - m1) * d[1] + (p2 - m2) * d[2]) / (2 * h)
-            step = -gd / curv if curv > 0 else -gd
-            z = z + step * d
-            if abs(step) < 1e-15 * scale:
-                break
-        converged = abs(gd) <= 1e-9 * gscale
-    _, g0, g1, g2 = _gauss_objective(z, model, theta, mug_a)
+        z, mult, iters = _damped_newton(z, mult, model, theta, C, C, b, _start_tolerance(model, z))
+        converged = iters >= 0
+    _, g0, g1, _ = _gauss_objective(z, model, theta, mug_a)
     # grad Psi = lambda (n_f, r x n_f) + phi (t_c, r x t_c): read both off the force part
     a1n = math.hypot(a1x, a1y)
     lam = g0 * nfx + g1 * nfy
@@ -512,52 +574,27 @@ def _stick_start(y0, mode, k, model):
 
 @njit(cache=True)
 def _slide_start(y0, mode, k, model, sgn, z0, lam0):
-    """The start from rest sliding with slip direction ``sgn``: Newton on
-    grad Psi(z) = lambda (d, r x d), alpha' x a + (alpha'.r) wdot = alpha' x a_f, with
-    d = n_f - sgn mu_c t_c. Returns (ax, ay, wdot, lambda, slip acceleration, converged)."""
-    eta2, mug_a, acc, mu_c = model[6], model[7], model[9], model[12]
+    """The start from rest sliding with slip direction ``sgn``: grad Psi(z) = lambda (d, r x d)
+    and alpha' x a + (alpha'.r) wdot = alpha' x a_f, with d = n_f - sgn mu_c t_c, by
+    :func:`_damped_newton` from (z0, lam0). Returns (ax, ay, wdot, lambda, slip
+    acceleration, converged)."""
+    mu_c = model.mu_c
     theta = y0[2]
     a1x, a1y, nfx, nfy, rx, ry = _start_geometry(y0, mode, k, model)
     a1n = math.hypot(a1x, a1y)
-    afx, afy = acc[0, 0], acc[0, 1]
+    afx, afy = model.acc[0, 0], model.acc[0, 1]
     dx = nfx - sgn * mu_c * a1x / a1n
     dy = nfy - sgn * mu_c * a1y / a1n
-    dv = np.array([dx, dy, rx * dy - ry * dx])
-    cn = np.array([-a1y, a1x, a1x * rx + a1y * ry])
-    bn = a1x * afy - a1y * afx
-    x = np.array([z0[0], z0[1], z0[2], lam0])
-    scale = math.sqrt(z0[0] ** 2 + z0[1] ** 2 + eta2 * z0[2] ** 2) + abs(lam0) + 1e-300
-
-    def residual(x):
-        _, g0, g1, g2 = _gauss_objective(x[:3], model, theta, mug_a)
-        return np.array([g0 - x[3] * dv[0], g1 - x[3] * dv[1], g2 - x[3] * dv[2], np.sum(cn * x[:3]) - bn])
-
-    r = residual(x)
-    converged = False
-    for _ in range(100):
-        rn = math.sqrt(np.sum(r * r))
-        if rn <= 1e-12 * scale:
-            converged = True
-            break
-        jac = np.zeros((4, 4))
-        h = 1e-7 * scale
-        for j in range(4):
-            e = np.zeros(4)
-            e[j] = h
-            jac[:, j] = (residual(x + e) - residual(x - e)) / (2 * h)
-        step = np.linalg.solve(jac, -r)
-        t = 1.0
-        for _ in range(40):
-            xn = x + t * step
-            rnew = residual(xn)
-            if math.sqrt(np.sum(rnew * rnew)) < (1 - 1e-4 * t) * rn:
-                break
-            t *= 0.5
-        x = xn
-        r = rnew
-    ct = np.array([a1x, a1y, -a1x * ry + a1y * rx])
-    slip_acc = (np.sum(ct * x[:3]) - (a1x * afx + a1y * afy)) / a1n
-    return x[0], x[1], x[2], x[3], slip_acc, converged
+    D = np.empty((3, 1))
+    D[0, 0], D[1, 0], D[2, 0] = dx, dy, rx * dy - ry * dx
+    C = np.empty((3, 1))
+    C[0, 0], C[1, 0], C[2, 0] = -a1y, a1x, a1x * rx + a1y * ry
+    b = np.array([a1x * afy - a1y * afx])
+    z = np.array([z0[0], z0[1], z0[2]])
+    tol = _start_tolerance(model, z) + 1e-12 * abs(lam0)
+    z, mult, iters = _damped_newton(z, np.array([lam0]), model, theta, D, C, b, tol)
+    slip_acc = (a1x * z[0] + a1y * z[1] + (-a1x * ry + a1y * rx) * z[2] - (a1x * afx + a1y * afy)) / a1n
+    return z[0], z[1], z[2], mult[0], slip_acc, iters >= 0
 
 
 @njit(cache=True)
@@ -571,7 +608,7 @@ def start_from_rest(y0, mode, k, model):
     accelerates the way friction opposes). Exactly one consistent mode is the start; none
     or several is a Painleve-type start, reported in ``status`` and never guessed.
     """
-    mu_c = model[12]
+    mu_c = model.mu_c
     ax, ay, wdot, lam, iters = initial_accelerations(y0, mode, k, model)
     if mu_c == 0.0:
         st = START_OK if iters >= 0 else START_NO_CONVERGENCE

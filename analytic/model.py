@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from pushpose.analytic.friction import FrictionData, friction_data
-from pushpose.analytic.kernels import EDGE, FINGER_DISC, FINGER_ELLIPSE, FINGER_LINE, SMOOTH
+from pushpose.analytic.kernels import EDGE, FINGER_DISC, FINGER_ELLIPSE, FINGER_LINE, SMOOTH, KernelModel
 from pushpose.geometry import (
     EllipseShape,
     Finger,
@@ -33,7 +32,7 @@ _FINGER_KINDS = {"disc": FINGER_DISC, "ellipse": FINGER_ELLIPSE, "line": FINGER_
 class PushModel:
     """A scenario compiled for the kernels.
 
-    ``arrays`` is the tuple :func:`pushpose.analytic.kernels.contact_rhs` takes;
+    ``arrays`` is the :class:`pushpose.analytic.kernels.KernelModel` the compiled kernels take;
     ``y0`` (8,) the initial state (internal units), ``mode0``/``k0`` the initial contact mode
     and edge index.
 
@@ -49,7 +48,7 @@ class PushModel:
     shape: ObjectShape
     motion: FingerMotion
     friction: FrictionData
-    arrays: tuple[Any, ...]
+    arrays: KernelModel
     y0: np.ndarray
     mode0: int
     k0: int
@@ -139,20 +138,20 @@ def build_model(scenario: Scenario, *, mu: float | None = None, s0: float | None
         verts = np.array([[shape.a, shape.b]])
         S = np.zeros(2)
         okind = 1
-    arrays = (
-        _FINGER_KINDS[finger.kind],
-        finger_params(finger),
-        okind,
-        verts,
-        S,
-        fr.packed(),
-        float(pressure.gyration_sq),
-        float(mu_plane * scenario.plane.g / shape.area),
-        np.ascontiguousarray(motion.breaks),
-        np.ascontiguousarray(motion.acc),
-        np.ascontiguousarray(motion.p0),
-        np.ascontiguousarray(motion.v0),
-        float(scenario.contact.mu),
+    arrays = KernelModel(
+        finger_kind=_FINGER_KINDS[finger.kind],
+        finger_params=finger_params(finger),
+        object_kind=okind,
+        verts=verts,
+        S=S,
+        friction=fr.packed(),
+        eta2=float(pressure.gyration_sq),
+        mug_over_area=float(mu_plane * scenario.plane.g / shape.area),
+        breaks=np.ascontiguousarray(motion.breaks, dtype=float),
+        acc=np.ascontiguousarray(motion.acc, dtype=float),
+        p0=np.ascontiguousarray(motion.p0, dtype=float),
+        v0=np.ascontiguousarray(motion.v0, dtype=float),
+        mu_c=float(scenario.contact.mu),
     )
     u0 = float(finger.u_internal(scenario.start.u0))
     x0, y0, th0 = initial_pose(finger, shape, s_start, u0)

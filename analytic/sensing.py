@@ -6,8 +6,10 @@ later contacts agree within a noise tolerance (the paper's section 3).
 
 Root finding: the paper ran Newton from 10 guesses per ellipse and 3 per polygon edge. Here
 u(s0, t_1) is scanned on a dense grid of s0 (never across a polygon vertex, where the
-initial pose jumps), every sign change of u(s0, t_1) - u_1 is bracketed, and brackets are
-refined by Brent's method on direct pushes. Grazing roots (a local extremum of the
+initial pose jumps; each edge's grid reaches to within ``VERTEX_GAP`` of its length from
+both vertices, so a root between the last interior point and a vertex is bracketed too),
+every sign change of u(s0, t_1) - u_1 is bracketed, and brackets are refined by Brent's
+method on direct pushes. Grazing roots (a local extremum of the
 residual that touches zero without a sign change) are found by minimising |residual|
 around scan minima below the tolerance. A Newton solver from the paper's guesses converges
 only to roots of the same function, each of which has a sign change or a grazing minimum
@@ -82,6 +84,10 @@ class SenseResult:
         return {"status": self.status, "candidates": [c.as_dict() for c in self.candidates]}
 
 
+#: A polygon edge's scan reaches this fraction of the edge's length from each vertex (the
+#: initial pose is undefined on the vertex itself).
+VERTEX_GAP = 1e-6
+
 #: Two poses are "the same" when their centroids are within this distance (m) ...
 POSE_TOLERANCE_M = 5e-4
 #: ... and their orientations within this angle (deg), up to the shape's symmetry.
@@ -116,10 +122,14 @@ def merge_symmetric(candidates: Sequence[Candidate], model: PushModel) -> list[C
     return out
 
 
-def scan_grid(model: PushModel, per_metre: float = 400.0) -> tuple[np.ndarray, np.ndarray]:
-    """Scan points s0 (n,) and their piece index (n,): per polygon edge (vertices excluded)
-    or around the ellipse; about ``per_metre`` points per metre of boundary (at least 24 a
-    piece)."""
+def scan_grid(
+    model: PushModel, per_metre: float = 400.0, *, to_vertices: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """Scan points s0 (n,) m and their piece index (n,): per polygon edge or around the
+    ellipse; about ``per_metre`` points per metre of boundary (at least 24 a piece). On a
+    polygon edge the points are midpoints of equal cells plus, with ``to_vertices``, one
+    point ``VERTEX_GAP`` of the edge's length from each vertex, so that the scan brackets
+    roots up to the vertices (``to_vertices=False`` is the earlier grid, without them)."""
     shape = model.shape
     if isinstance(shape, PolygonShape):
         pts, piece = [], []
@@ -128,8 +138,11 @@ def scan_grid(model: PushModel, per_metre: float = 400.0) -> tuple[np.ndarray, n
             n = max(24, math.ceil((b - a) * per_metre))
             # interior points only: the pose is undefined on the vertex itself
             x = a + (b - a) * (np.arange(n) + 0.5) / n
+            if to_vertices:
+                gap = VERTEX_GAP * (b - a)
+                x = np.concatenate([[a + gap], x, [b - gap]])
             pts.append(x)
-            piece.append(np.full(n, k))
+            piece.append(np.full(len(x), k))
         return np.concatenate(pts), np.concatenate(piece)
     n = max(48, math.ceil(shape.perimeter * per_metre))
     return shape.perimeter * np.arange(n) / n, np.zeros(n, dtype=int)
@@ -317,6 +330,7 @@ def sense_model(
     per_metre: float = 400.0,
     settings: dict | None = None,
     table=None,
+    scan_to_vertices: bool = True,
 ) -> SenseResult:
     """Sense the initial pose for ``model`` (whose start.u0 is the sensed u0).
 
@@ -324,6 +338,8 @@ def sense_model(
     ``tolerance`` (same units) decides consistency. With a
     :class:`pushpose.analytic.table.SenseTable`, the scan and the root refinement use the
     table's interpolant instead of pushes; every candidate is then checked by a direct push.
+    ``scan_to_vertices`` as :func:`scan_grid`'s ``to_vertices`` (False: the earlier grid, kept
+    to measure what it missed).
     """
     settings = dict(settings or {})
     times = np.array([c[0] for c in contacts], dtype=float)
@@ -334,7 +350,7 @@ def sense_model(
         )
     pusher = _Pusher(model, times, targets, settings)
     if table is None:
-        s_grid, piece = scan_grid(model, per_metre)
+        s_grid, piece = scan_grid(model, per_metre, to_vertices=scan_to_vertices)
         u_scan = push_many(model, s_grid, np.concatenate([[0.0], times]), **settings).u[:, 1:]
         pusher.count += len(s_grid)
         residual_fn = pusher.first

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pushpose.analytic.integrator import integrate
+from pushpose.analytic.integrator import ST_OK, ST_PAINLEVE, STATUS_TEXT, EventLog, integrate
 from pushpose.analytic.kernels import (
     FORM_MULTIPLIER,
     FORM_PAPER,
@@ -29,8 +29,8 @@ _FORMS = {"paper": FORM_PAPER, "multiplier": FORM_MULTIPLIER}
 class PushSolution:
     """Kernel output on the grid ``t`` (n,): states ``Y`` (n, 8), ``modes`` and ``ks`` (n,),
     ``lams`` and ``phis`` (n,) normal and tangential finger force per unit mass (m/s^2),
-    ``fss`` (n,) finger-friction state (see :mod:`pushpose.analytic.kernels`), events as
-    parallel arrays."""
+    ``fss`` (n,) finger-friction state (see :mod:`pushpose.analytic.kernels`), ``events`` the
+    integrator's :class:`pushpose.analytic.integrator.EventLog`."""
 
     model: PushModel
     t: np.ndarray
@@ -40,13 +40,30 @@ class PushSolution:
     lams: np.ndarray
     phis: np.ndarray
     fss: np.ndarray
-    ev_t: np.ndarray
-    ev_kind: np.ndarray
-    ev_from: np.ndarray
-    ev_to: np.ndarray
+    events: EventLog
     steps: int
     rhs_evaluations: int
     initial_acceleration: tuple[float, float, float]
+
+    @property
+    def ev_t(self) -> np.ndarray:
+        """Event times (n_events,), s."""
+        return self.events.t
+
+    @property
+    def ev_kind(self) -> np.ndarray:
+        """Event kinds (n_events,), EV_* of :mod:`pushpose.analytic.integrator`."""
+        return self.events.kind
+
+
+def check_start_delay(start_delay: float) -> None:
+    """Refuse a seeding delay that is not positive (ValueError): exactly at rest the friction
+    directions are those of the acceleration field, which the integration cannot see."""
+    if not start_delay > 0.0:
+        raise ValueError(
+            f"start_delay must be > 0 s (got {start_delay!r}): the integration is seeded just after "
+            "the start from rest, where the object already moves"
+        )
 
 
 def solve_push(
@@ -65,6 +82,7 @@ def solve_push(
     Raises :class:`BackendError` if the start from rest has no solution or the integration
     fails.
     """
+    check_start_delay(start_delay)
     sc = model.scenario
     grid = output_grid(sc.duration, sc.output_dt) if t_grid is None else np.asarray(t_grid, float)
     arrays = model.arrays
@@ -89,55 +107,45 @@ def solve_push(
         raise BackendError("the finger does not press on the object at the start", kind="lost_contact", t=0.0)
     d = start_delay
     y = seeded_state(model.y0, ax, ay, wdot, d)
-    (Y, modes, ks, lams, phis, fss, n_fill, ev_t, ev_kind, ev_from, ev_to, _n_ev, status, steps, nrhs) = (
-        integrate(
-            arrays,
-            _FORMS[formulation],
-            y,
-            model.mode0,
-            model.k0,
-            fs0,
-            d,
-            grid,
-            rtol,
-            atol,
-            max_step,
-            model.line_half_length,
-            max_steps,
-        )
+    res = integrate(
+        arrays,
+        _FORMS[formulation],
+        y,
+        model.mode0,
+        model.k0,
+        fs0,
+        d,
+        grid,
+        rtol,
+        atol,
+        max_step,
+        model.line_half_length,
+        max_steps,
     )
-    if status != 0:
-        why = {
-            1: "step limit reached",
-            2: "non-finite state",
-            3: "step size underflow",
-            4: "sliding friction at the finger has no consistent solution (Painleve-type)",
-        }[int(status)]
-        t_fail = float(grid[max(n_fill - 1, 0)])
-        kind = "painleve" if status == 4 else "numerical"
+    if res.status != ST_OK:
+        t_fail = float(grid[max(res.n_filled - 1, 0)])
+        kind = "painleve" if res.status == ST_PAINLEVE else "numerical"
+        why = STATUS_TEXT[int(res.status)]
         raise BackendError(f"analytic integration failed near t = {t_fail:.4g} s: {why}", kind=kind, t=t_fail)
     # row 0 is the state at rest
-    Y[0] = model.y0
-    modes[0] = model.mode0
-    ks[0] = model.k0
-    lams[0] = lam0
-    phis[0] = phi0
-    fss[0] = fs0
-    n = max(int(n_fill), 1)
+    res.Y[0] = model.y0
+    res.modes[0] = model.mode0
+    res.ks[0] = model.k0
+    res.lams[0] = lam0
+    res.phis[0] = phi0
+    res.fss[0] = fs0
+    n = max(int(res.n_filled), 1)
     return PushSolution(
         model,
         grid[:n],
-        Y[:n],
-        modes[:n],
-        ks[:n],
-        lams[:n],
-        phis[:n],
-        fss[:n],
-        ev_t,
-        ev_kind,
-        ev_from,
-        ev_to,
-        int(steps),
-        int(nrhs),
+        res.Y[:n],
+        res.modes[:n],
+        res.ks[:n],
+        res.lams[:n],
+        res.phis[:n],
+        res.fss[:n],
+        res.events,
+        int(res.n_steps),
+        int(res.n_rhs),
         (float(ax), float(ay), float(wdot)),
     )

@@ -18,11 +18,12 @@ from pushpose.analytic.kernels import (
     EDGE,
     FORM_MULTIPLIER,
     FORM_PAPER,
+    FS_NONE,
     PAPER_SWITCH,
     SMOOTH,
     VERTEX,
     _gauss_objective,
-    contact_rhs,
+    contact_dynamics,
     finger_curve,
     initial_accelerations,
     object_curve,
@@ -31,6 +32,12 @@ from pushpose.analytic.model import build_model
 from pushpose.analytic.solve import solve_push
 from pushpose.geometry import EllipseShape, rot
 from pushpose.scenario import MotionSegment, ObjectSpec, StartSpec
+
+
+def contact_rhs(t, y, mode, k, model, form, out):
+    """dy/dt into ``out`` for a frictionless finger; returns lambda (m/s^2)."""
+    return contact_dynamics(t, y, mode, k, FS_NONE, model, form, out)[0]
+
 
 PAIRS = ["figure5-triangle", "hexagon", "ellipse-ellipse", "line-ellipse", "disc-ellipse"]
 
