@@ -226,9 +226,57 @@ def _check_reachable(model, times, targets, u_scan, tolerance) -> None:
             )
 
 
-def _find_roots(s_grid, piece, r1, wrap, perimeter, residual_fn, tolerance) -> list[float]:
-    """Roots of residual_fn from a scan (s_grid, piece, r1 = residual on the grid)."""
-    roots: list[float] = []
+#: Bisections that locate where pushes start losing contact before the first sensed time.
+LOSS_BISECTIONS = 30
+
+
+def _roots_to_contact_loss(s_grid, piece, r1, wrap, perimeter, residual_fn) -> list[float]:
+    """Roots between a scan point whose push keeps contact until t_1 and a neighbour whose
+    push has lost it (residual NaN), where the scan sees no sign change: the boundary of
+    contact is approached by bisection, and the first point still in contact whose residual
+    has the other sign brackets a root with the scan point (Brent's method)."""
+    out: list[float] = []
+    n = len(r1)
+    finite = np.isfinite(r1)
+    pairs = [(i, i + 1) for i in range(n - 1) if piece[i] == piece[i + 1] and finite[i] != finite[i + 1]]
+    if wrap and finite[-1] != finite[0]:
+        pairs.append((n - 1, 0))
+
+    def resid(x: float) -> float:
+        return residual_fn(x % perimeter)
+
+    for i, j in pairs:
+        a, b = s_grid[i], s_grid[j] + (perimeter if j < i else 0.0)
+        lo, hi = (a, b) if finite[i] else (b, a)  # lo in contact, hi not
+        r_lo = r1[i] if finite[i] else r1[j]
+        start = lo
+        other = None
+        for _ in range(LOSS_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            rm = resid(mid)
+            if math.isfinite(rm):
+                lo = mid
+                if np.sign(rm) != np.sign(r_lo):
+                    other = mid
+                    break
+            else:
+                hi = mid
+        if other is None:
+            continue
+        x0, x1 = min(start, other), max(start, other)
+        try:
+            out.append(float(optimize.brentq(resid, x0, x1, xtol=1e-13, rtol=1e-13, maxiter=100)) % perimeter)
+        except (ValueError, RuntimeError):
+            continue
+    return out
+
+
+def _find_roots(s_grid, piece, r1, wrap, perimeter, residual_fn, tolerance, to_loss=True) -> list[float]:
+    """Roots of residual_fn from a scan (s_grid, piece, r1 = residual on the grid): sign
+    changes, with ``to_loss`` sign changes up to where pushes lose contact, and folds."""
+    roots: list[float] = (
+        _roots_to_contact_loss(s_grid, piece, r1, wrap, perimeter, residual_fn) if to_loss else []
+    )
     same_piece = piece[1:] == piece[:-1]
     finite = np.isfinite(r1)
     idx = np.flatnonzero(same_piece & finite[:-1] & finite[1:] & (np.sign(r1[:-1]) != np.sign(r1[1:])))
@@ -338,8 +386,10 @@ def sense_model(
     ``tolerance`` (same units) decides consistency. With a
     :class:`pushpose.analytic.table.SenseTable`, the scan and the root refinement use the
     table's interpolant instead of pushes; every candidate is then checked by a direct push.
-    ``scan_to_vertices`` as :func:`scan_grid`'s ``to_vertices`` (False: the earlier grid, kept
-    to measure what it missed).
+    ``scan_to_vertices``: the scan brackets roots up to each vertex (:func:`scan_grid`'s
+    ``to_vertices``) and up to where pushes lose contact before t_1; False is the earlier
+    scan (cell midpoints, sign changes between finite points only), kept to measure what it
+    missed.
     """
     settings = dict(settings or {})
     times = np.array([c[0] for c in contacts], dtype=float)
@@ -367,7 +417,9 @@ def sense_model(
     _check_reachable(model, times, targets, u_scan, tolerance)
     r1 = u_scan[:, 0] - targets[0]
     wrap = not isinstance(model.shape, PolygonShape)
-    roots = _find_roots(s_grid, piece, r1, wrap, model.shape.perimeter, residual_fn, tolerance)
+    roots = _find_roots(
+        s_grid, piece, r1, wrap, model.shape.perimeter, residual_fn, tolerance, to_loss=scan_to_vertices
+    )
     roots += _bands(s_grid, piece, u_scan, targets, tolerance, residuals_fn)
 
     # a sign change across a jump of u(s0) (an unstable start that turns either way) is
