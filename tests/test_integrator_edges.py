@@ -17,9 +17,11 @@ from pushpose.analytic.integrator import (
     EV_CONTACT_LOST,
     EV_EDGE_TO_VERTEX,
     EV_OFF_END,
+    EV_REST,
     EV_VERTEX_TO_EDGE,
     integrate,
 )
+from pushpose.analytic.integrator.events import REST_SPEED
 from pushpose.analytic.kernels import FORM_PAPER, FREE, FS_NONE, VERTEX, contact_dynamics
 from pushpose.analytic.model import build_model
 from pushpose.analytic.solve import solve_push
@@ -77,6 +79,31 @@ def test_a_vertex_mode_that_needs_a_pulling_force_loses_contact_on_entry():
     assert res.events.kind[0] == EV_CONTACT_LOST and res.events.t[0] == 0.0
     assert res.events.mode_from[0] == VERTEX and res.events.mode_to[0] == FREE
     assert np.all(res.modes[: res.n_filled] == FREE)
+
+
+def test_free_sliding_in_pure_translation_comes_to_rest_at_the_closed_form_time():
+    """Without rotation the friction force is -mu g v/|v|: the object stops at t = |v0| / (mu g).
+    Its speed steps over the rest threshold from one step to the next (friction reverses the
+    motion in between), so the rest event is also the velocity turning against its
+    direction; before, the integration chattered about v = 0 until its step limit."""
+    sc = _triangle()
+    model = build_model(sc)
+    y0 = model.y0.copy()
+    y0[3:6] = (0.0, 1e-3, 0.0)
+    grid = np.linspace(0.0, 0.5, 11)
+    res = integrate(
+        model.arrays, FORM_PAPER, y0, FREE, -1, FS_NONE, 0.0, grid, 1e-8, 1e-10, 0.05, math.inf, 10000
+    )
+    assert res.status == 0
+    assert list(res.events.kind) == [EV_REST]
+    mug = sc.plane.mu * sc.plane.g
+    # the speed falls linearly to the rest threshold; the step that straddles the stop sees
+    # friction reverse, so its dense output is good to the error control (atol = 1e-10 m/s
+    # on the velocity): the time to atol / (mu g)
+    atol = 1e-10
+    assert res.events.t[0] == pytest.approx((1e-3 - REST_SPEED) / mug, abs=atol / mug)
+    # and the pose is the closed-form stopping distance v0^2 / (2 mu g)
+    np.testing.assert_allclose(res.Y[-1, 1] - y0[1], 1e-6 / (2 * mug), rtol=1e-6)
 
 
 def _many_sided(n: int, a: float, b: float) -> ObjectSpec:

@@ -166,7 +166,7 @@ def integrate(model, form, y0, mode0, k0, fs0, t0, t_grid, rtol, atol, h_max, li
             status = ST_PAINLEVE
             break
         # accepted: the first event inside the step
-        event_values(ynew, mode, k, fs, model, dyn[6, 0], dyn[6, 1], dyn[6, 2], line_half, g_new)
+        event_values(ynew, mode, k, fs, model, dyn[6, 0], dyn[6, 1], dyn[6, 2], line_half, g_new, y)
         hit, x_hit, n = first_event(
             t, y, h, K, Ys, dyn, Gs, g_old, g_new, mode, k, fs, model, form, line_half, ymid, f, g_tmp
         )
@@ -180,6 +180,8 @@ def integrate(model, form, y0, mode0, k0, fs0, t0, t_grid, rtol, atol, h_max, li
             y[:] = ynew
             K[0, :] = K[N_STAGES - 1, :]
             g_old[:] = g_new
+            if mode == FREE:  # the new step's reference velocity is its own
+                event_values(y, mode, k, fs, model, 0.0, 0.0, 0.0, line_half, g_old, y)
             h = min(h_next, h_max)
             continue
         # an event: move to it and change mode

@@ -5,8 +5,9 @@ ends (scipy's ``solve_ivp`` events, direction -1). Index by index:
 
 * ``G_END_A``, ``G_END_B``: on polygon edge k, s reaching S[k+1] (onto vertex k+1) and
   S[k] (onto vertex k); at vertex k, the contact normal (body frame) leaving the vertex's
-  normal cone onto edge k-1 and onto edge k; free sliding: the object coming to rest
-  (``G_END_A``);
+  normal cone onto edge k-1 and onto edge k; free sliding: the object coming to rest, by
+  its speed (``G_END_A``) or by the velocity turning against its direction at the step's
+  start (``G_END_B``);
 * ``G_PRESS``: the contact force lambda (the paper's (5)): at 0 contact is lost;
 * ``G_LINE_END``: a line finger's contact reaching the line's end;
 * ``G_FRICTION``: finger friction, mu_c lambda - |phi| while sticking, the slip's sign
@@ -54,10 +55,11 @@ LOCATE_TOL = 1e-13
 
 
 @njit(cache=True, inline="always")
-def event_values(y, mode, k, fs, model, lam, phi, slip, line_half, g):
+def event_values(y, mode, k, fs, model, lam, phi, slip, line_half, g, yref):
     """Event function values g (5,) at state y (8,) in the current mode; inactive entries are
     +1. ``lam``, ``phi``, ``slip`` from :func:`contact_dynamics` at y; ``line_half`` the line
-    finger's half-length (m, inf for other fingers)."""
+    finger's half-length (m, inf for other fingers); ``yref`` (8,) the state at the step's
+    start (free sliding: the velocity there is the reference of ``G_END_B``)."""
     # the fields read once, up front (numba then keeps them in registers)
     fkind = model.finger_kind
     fp = model.finger_params
@@ -69,6 +71,12 @@ def event_values(y, mode, k, fs, model, lam, phi, slip, line_half, g):
         g[i] = 1.0
     if mode == FREE:
         g[G_END_A] = math.hypot(y[3], y[4]) + math.sqrt(eta2) * abs(y[5]) - REST_SPEED
+        # the velocity's component along the step's initial velocity (M-metric): it falls to 0
+        # where the object stops even when the speed steps over REST_SPEED (friction would
+        # then reverse the motion)
+        ref = math.sqrt(yref[3] ** 2 + yref[4] ** 2 + eta2 * yref[5] ** 2)
+        if ref > 0.0:
+            g[G_END_B] = (y[3] * yref[3] + y[4] * yref[4] + eta2 * y[5] * yref[5]) / ref - REST_SPEED
         return
     g[G_PRESS] = lam
     if fs == FS_STICK:
@@ -106,7 +114,7 @@ def _value_at(x, e, t, y, h, K, mode, k, fs, model, form, line_half, ymid, f, g)
     """Event function e at fraction x of the step, on the dense output."""
     dense(y, h, K, x, ymid)
     lam, phi, slip, _ok = contact_dynamics(t + x * h, ymid, mode, k, fs, model, form, f)
-    event_values(ymid, mode, k, fs, model, lam, phi, slip, line_half, g)
+    event_values(ymid, mode, k, fs, model, lam, phi, slip, line_half, g, y)
     return g[e]
 
 
@@ -149,7 +157,7 @@ def first_event(t, y, h, K, Ys, dyn, Gs, g_old, g_new, mode, k, fs, model, form,
     the step where it fires, right-hand-side evaluations).
     """
     for st in range(1, N_STAGES - 1):
-        event_values(Ys[st], mode, k, fs, model, dyn[st, 0], dyn[st, 1], dyn[st, 2], line_half, Gs[st])
+        event_values(Ys[st], mode, k, fs, model, dyn[st, 0], dyn[st, 1], dyn[st, 2], line_half, Gs[st], y)
     hit = -1
     x_hit = 2.0
     nrhs = 0

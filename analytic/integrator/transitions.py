@@ -91,8 +91,9 @@ TRANSITIONS[EDGE, G_END_B] = (EV_EDGE_TO_VERTEX, VERTEX, 0, 0, 0)
 # vertex k: rolling back onto edge k-1 (s at its end S[k]) or onto edge k (s at its start)
 TRANSITIONS[VERTEX, G_END_A] = (EV_VERTEX_TO_EDGE, EDGE, -1, 1, 0)
 TRANSITIONS[VERTEX, G_END_B] = (EV_VERTEX_TO_EDGE, EDGE, 0, 0, 0)
-# free sliding: at rest, the trajectory ends
+# free sliding: at rest (speed, or velocity turned back), the trajectory ends
 TRANSITIONS[FREE, G_END_A] = (EV_REST, FREE, _KEEP, _KEEP, _STOP)
+TRANSITIONS[FREE, G_END_B] = (EV_REST, FREE, _KEEP, _KEEP, _STOP)
 
 
 @njit(cache=True)
@@ -138,7 +139,7 @@ def enter_mode(t, y, mode, k, fs, model, form, f, line_half, g, ev_t, ev_i, n_ev
             fs = FS_NONE
         lam, phi, slip, _ok = contact_dynamics(t, y, mode, k, fs, model, form, f)
         nrhs += 1
-        event_values(y, mode, k, fs, model, lam, phi, slip, line_half, g)
+        event_values(y, mode, k, fs, model, lam, phi, slip, line_half, g, y)
         if mode == FREE:
             break
         if g[G_PRESS] <= 0.0:
