@@ -84,6 +84,18 @@ def check_draw(row: str, seed: int, index: int, factor: float = 10.0, per_metre:
     def missed(found: tuple[float, ...]) -> list[float]:
         return [x for x in dense if not any(abs(x - f) <= MATCH_M for f in found)]
 
+    # where the earlier grid's misses lie: beyond an edge's first or last cell midpoint
+    # (next to a vertex), or between midpoints (where pushes start losing contact)
+    mids, piece = scan_grid(model, per_metre, to_vertices=False)
+    shape_s = model.shape.S if hasattr(model.shape, "S") else None
+
+    def next_to_vertex(x: float) -> bool:
+        if shape_s is None:
+            return False
+        k = int(np.searchsorted(shape_s, x, side="right") - 1)
+        pts = mids[piece == k]
+        return bool(x < pts.min() or x > pts.max())
+
     return {
         "row": row,
         "index": index,
@@ -92,6 +104,7 @@ def check_draw(row: str, seed: int, index: int, factor: float = 10.0, per_metre:
         "roots_before": list(before),
         "roots_after": list(after),
         "missed_before": missed(before),
+        "missed_before_next_to_vertex": [x for x in missed(before) if next_to_vertex(x)],
         "missed_after": missed(after),
     }
 
@@ -117,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         "draws": len(records),
         "dense_roots": sum(len(r["dense_roots"]) for r in records),
         "missed_before": sum(len(r["missed_before"]) for r in records),
+        "missed_before_next_to_vertex": sum(len(r["missed_before_next_to_vertex"]) for r in records),
         "missed_after": sum(len(r["missed_after"]) for r in records),
         "draws_missing_before": sum(1 for r in records if r["missed_before"]),
         "draws_missing_after": sum(1 for r in records if r["missed_after"]),
