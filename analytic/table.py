@@ -111,7 +111,7 @@ def table_key(model: PushModel, per_metre: float, dt: float, settings: dict) -> 
         "object": asdict(sc.object),
         "finger": asdict(sc.finger),
         "plane": asdict(sc.plane),
-        "plane_mu_g_over_area": float(model.arrays[7]),
+        "plane_mu_g_over_area": float(model.arrays.mug_over_area),
         "contact": asdict(sc.contact),
         "motion": [asdict(m) for m in sc.motion],
         "u0": float(model.y0[6]),
