@@ -23,6 +23,7 @@ _BUILTIN: dict[str, tuple[str, str]] = {
     "analytic": ("pushpose.analytic.backend:AnalyticSimulator", "pip install pushpose"),
     "pymunk": ("pushpose.engines.pymunk_backend:PymunkSimulator", "pip install pymunk"),
     "mujoco": ("pushpose.engines.mujoco_backend:MujocoSimulator", "pip install mujoco"),
+    "drake": ("pushpose.engines.drake.backend:DrakeSimulator", "pip install pushpose[drake]"),
 }
 _EXTRA: dict[str, tuple[str, str]] = {}
 _CACHE: dict[str, type] = {}

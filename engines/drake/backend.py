@@ -1,0 +1,450 @@
+"""The Drake backend: a push on Drake's MultibodyPlant (see :mod:`pushpose.engines.drake.model`).
+
+Stepping. The plant is discrete (``dt``); the backend steps it itself, one
+``EvalUniquePeriodicDiscreteUpdate`` per step, and before every step sets the finger's
+velocity to ``(p(t + h) - q) / h``: the prescribed position one step ahead minus where the
+finger is. Drake's discrete update integrates positions with the new velocity, and the
+finger is so heavy (``finger_mass``) that contact barely changes it, so after the step the
+finger is where the motion prescribes (tracking error in ``meta['tracking_error_max_m']``).
+Before the push the supports settle for ``settle_time`` with the object and finger held
+still (their planar velocities zeroed before each step), then the planar coordinates are
+restored and every velocity zeroed.
+
+Read-out. Row ``i`` is read at its own time before the step that starts there: the finger
+velocity for that step is set and the step is evaluated (not yet applied), so the contact
+forces are those Drake applies over the coming step and the contact point is the point pair
+of the current geometry: ``u`` from the midpoint of the two witness points relative to the
+finger centre, ``s`` from the same point in the object frame, the normal force along the
+finger's outward normal, the tangential along ``z x n`` (the analytic model's convention).
+
+Importing this module imports pydrake; ``import pushpose`` never does (the registry loads
+the backend by name).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pydrake
+from numpy.typing import NDArray
+
+from pushpose.engines.common import EngineSimulator
+from pushpose.engines.drake.model import DrakeModel, build_model
+from pushpose.engines.drake.settings import BODY_Z, SETTINGS
+from pushpose.errors import BackendError
+from pushpose.geometry import ObjectShape, PolygonShape, initial_pose, make_finger, make_object
+from pushpose.motion import FingerMotion
+from pushpose.pressure import scenario_pressure
+from pushpose.scenario import Scenario
+from pushpose.trajectory import Event, Trajectory, output_grid
+
+__all__ = ["DrakeSimulator", "model_for"]
+
+Array = NDArray[np.float64]
+#: A finger contact whose tangential force reaches this fraction of mu_c N is sliding.
+SLIDE_RATIO = 0.999
+
+
+def _drake_version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("drake")
+    except metadata.PackageNotFoundError:  # a source build of pydrake
+        return str(getattr(pydrake, "__version__", "") or "unknown")
+
+
+def model_for(scenario: Scenario, settings: Mapping[str, Any]) -> tuple[DrakeModel, ObjectShape]:
+    """The built push model of ``scenario`` with full ``settings``, and its object shape."""
+    obj = make_object(scenario.object, file=scenario.source)
+    pressure = scenario_pressure(scenario, obj)
+    pm = build_model(
+        obj,
+        settings,
+        mass=scenario.object.mass,
+        plane_mu=scenario.plane.mu,
+        g=scenario.plane.g,
+        finger=make_finger(scenario.finger),
+        contact_mu=scenario.contact.mu,
+        pressure=None if pressure.kind == "uniform" else pressure,
+    )
+    return pm, obj
+
+
+def get_pose(pm: DrakeModel, x: Array) -> tuple[float, float, float]:
+    """Object pose (x m, y m, theta rad) from the state ``x``."""
+    q = pm.obj_q
+    if not pm.free:
+        return float(x[q]), float(x[q + 1]), float(x[q + 2])
+    w, qx, qy, qz = x[q : q + 4]
+    th = math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    return float(x[q + 4]), float(x[q + 5]), th
+
+
+def set_pose(pm: DrakeModel, x: Array, pose: tuple[float, float, float]) -> None:
+    """Write the planar pose into the state ``x`` (a free body: level, at ``BODY_Z``)."""
+    q = pm.obj_q
+    if not pm.free:
+        x[q : q + 3] = pose
+        return
+    x[q : q + 7] = [math.cos(pose[2] / 2), 0.0, 0.0, math.sin(pose[2] / 2), pose[0], pose[1], BODY_Z]
+
+
+def planar_v(pm: DrakeModel, nq: int) -> list[int]:
+    """Indices in [q; v] of the object's vx, vy and omega_z."""
+    v = nq + pm.obj_v
+    return [v + 3, v + 4, v + 2] if pm.free else [v, v + 1, v + 2]
+
+
+class _Stepper:
+    """One diagram context of a :class:`DrakeModel` and the few operations a push needs."""
+
+    def __init__(self, pm: DrakeModel):
+        self.pm = pm
+        self.plant = pm.plant
+        self.ctx = pm.diagram.CreateDefaultContext()
+        self.pctx = self.plant.GetMyMutableContextFromRoot(self.ctx)
+        if pm.actuation.size:
+            self.plant.get_actuation_input_port().FixValue(self.pctx, pm.actuation)
+        self.nq = self.plant.num_positions()
+
+    def qv(self) -> Array:
+        """The full state [q; v] (a copy)."""
+        return self.pctx.get_discrete_state_vector().CopyToVector()
+
+    def set_qv(self, x: Array) -> None:
+        """Set the state [q; v] (through the context, so Drake's caches are invalidated)."""
+        self.pctx.get_mutable_discrete_state_vector().SetFromVector(x)
+
+    def evaluate(self) -> Any:
+        """The next discrete state (not applied), caching this step's contact results."""
+        return self.plant.EvalUniquePeriodicDiscreteUpdate(self.pctx)
+
+    def apply(self, values: Any, t: float) -> None:
+        self.set_qv(values.get_vector(0).value())
+        self.ctx.SetTime(t)
+
+    def step(self, t_next: float) -> None:
+        self.apply(self.evaluate(), t_next)
+
+    def contact_results(self) -> Any:
+        return self.plant.get_contact_results_output_port().Eval(self.pctx)
+
+
+def settle(st: _Stepper, duration: float, dt: float) -> None:
+    """Let the supports sink with the object and finger held still; then restore the planar
+    coordinates, zero every velocity and reset the time to 0."""
+    pm, nq = st.pm, st.nq
+    x = st.qv()
+    keep = [pm.finger_q + k for k in range(3)] if pm.finger_q >= 0 else []
+    pose = get_pose(pm, x)
+    held_v = planar_v(pm, nq)
+    if pm.finger_v >= 0:
+        held_v += [nq + pm.finger_v + k for k in range(3)]
+    q_keep = x[keep].copy()
+    for k in range(math.ceil(duration / dt - 1e-9)):
+        x = st.qv()
+        x[held_v] = 0.0
+        st.set_qv(x)
+        st.step((k + 1) * dt)
+    x = st.qv()
+    x[keep] = q_keep
+    if pm.free:  # keep the settled height and tilt, restore x, y and the heading
+        _, _, th = get_pose(pm, x)
+        x[pm.obj_q + 4 : pm.obj_q + 6] = pose[:2]
+        if abs(th - pose[2]) > 1e-9:
+            raise BackendError(f"the object turned by {th - pose[2]:.3g} rad while settling", kind="unstable")
+    else:
+        set_pose(pm, x, pose)
+    x[nq:] = 0.0
+    st.set_qv(x)
+    st.ctx.SetTime(0.0)
+
+
+def min_depth(pm: DrakeModel, scenario: Scenario, settings: Mapping[str, Any]) -> float:
+    """The hydroelastic plate's equilibrium depth in the compliant floor, m: the weight over
+    (modulus / slab thickness times the plate's area)."""
+    obj = make_object(scenario.object, file=scenario.source)
+    stiff = float(settings["hydroelastic_modulus"]) / float(settings["slab_thickness"])
+    return scenario.object.mass * scenario.plane.g / (stiff * obj.area)
+
+
+class DrakeSimulator(EngineSimulator):
+    """A push in Drake: a velocity-driven heavy finger, the object on feet or hydroelastic."""
+
+    name = "drake"
+    settings = SETTINGS
+
+    @classmethod
+    def version(cls) -> str:
+        return _drake_version()
+
+    def unsupported(self, scenario: Scenario) -> str | tuple[str, str] | None:
+        if scenario.finger.shape not in ("disc", "ellipse"):
+            return "the drake backend models disc and ellipse fingers only"
+        support = self.settings_for(scenario)["support"]
+        obj = make_object(scenario.object, file=scenario.source)
+        kind = scenario_pressure(scenario, obj).kind
+        if kind != "uniform" and support != "feet":
+            return (
+                "plane.pressure",
+                f"support '{support}' carries a uniform pressure only (use support = 'feet' for a "
+                f"'{kind}' pressure)",
+            )
+        return None
+
+    def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
+        pm, obj = model_for(scenario, settings)
+        return _PushRun(pm, scenario, obj, settings).run()
+
+    @classmethod
+    def raw_step_seconds(cls, scenario: Scenario, steps: int = 200, **overrides: Any) -> float:
+        """Wall time (s) of one step of Drake's own ``Simulator`` on the push model of
+        ``scenario`` (the finger moving at constant speed into the object, no Python per step),
+        the denominator of the scorecard's overhead."""
+        from pydrake.systems.analysis import Simulator
+
+        sim = cls(**overrides)
+        settings = sim.settings_for(scenario)
+        pm, obj = model_for(scenario, settings)
+        st = _Stepper(pm)
+        finger = make_finger(scenario.finger)
+        u0 = float(finger.u_internal(scenario.start.u0))
+        x = st.qv()
+        set_pose(pm, x, initial_pose(finger, obj, scenario.start.s0, u0))
+        x[st.nq + pm.finger_v : st.nq + pm.finger_v + 2] = FingerMotion.from_segments(scenario.motion).velocity(
+            np.array([0.5]))[0]
+        st.set_qv(x)
+        simulator = Simulator(pm.diagram, st.ctx)
+        simulator.Initialize()
+        dt = float(settings["dt"])
+        simulator.AdvanceTo(10 * dt)  # warm caches
+        start = time.perf_counter()
+        simulator.AdvanceTo((10 + steps) * dt)
+        return (time.perf_counter() - start) / steps
+
+
+class _PushRun:
+    """One push on a built model: stepping, read-out and failure checks."""
+
+    def __init__(self, pm: DrakeModel, scenario: Scenario, obj: ObjectShape, settings: Mapping[str, Any]):
+        self.pm, self.scenario, self.obj, self.settings = pm, scenario, obj, settings
+        self.finger = make_finger(scenario.finger)
+        self.motion = FingerMotion.from_segments(scenario.motion)
+        self.st = _Stepper(pm)
+        self.vtol = float(settings["vertex_tolerance"])
+        self.mu_c = float(scenario.contact.mu)
+        plant = pm.plant
+        self.obj_body = plant.GetBodyByName("object").index()
+
+    def feature(self, s: float, p_body: Array) -> tuple[str, str]:
+        """Contact mode at boundary point ``p_body`` (parameter ``s``) and its event label."""
+        if not isinstance(self.obj, PolygonShape):
+            mode = self.obj.mode_at(s)
+            return mode, mode
+        dist = np.linalg.norm(self.obj.vertices - p_body, axis=1)
+        k = int(np.argmin(dist))
+        if dist[k] <= self.vtol:
+            return "vertex", f"vertex {k}"
+        return "edge", f"edge {self.obj.edge_of(s)}"
+
+    def finger_contact(self) -> tuple[int, Array, float, float, float]:
+        """The finger-wall point contacts of the step being evaluated: (count, mean contact
+        point (3,) m, normal force N and tangential force N on the object, max depth m)."""
+        res = self.st.contact_results()
+        ids = {self.pm.wall_id, self.pm.finger_id}
+        count, point, normal, tangential, depth = 0, np.zeros(3), 0.0, 0.0, 0.0
+        for k in range(res.num_point_pair_contacts()):
+            info = res.point_pair_contact_info(k)
+            pair = info.point_pair()
+            if {pair.id_A, pair.id_B} != ids:
+                continue
+            count += 1
+            point += 0.5 * (np.asarray(pair.p_WCa) + np.asarray(pair.p_WCb))
+            f = np.asarray(info.contact_force())  # on body B, world frame
+            nhat = np.asarray(pair.nhat_BA_W)  # from B into A
+            if info.bodyB_index() == self.obj_body:  # B = object: it is pushed along -nhat
+                f_obj, n = f, -nhat
+            else:
+                f_obj, n = -f, nhat
+            normal += float(f_obj @ n)
+            tangential += float(f_obj[1] * n[0] - f_obj[0] * n[1])
+            depth = max(depth, float(pair.depth))
+        if count:
+            point /= count
+        return count, point, normal, tangential, depth
+
+    def run(self) -> Trajectory:
+        pm, sc, st, settings = self.pm, self.scenario, self.st, self.settings
+        nq = st.nq
+        fq, fv = pm.finger_q, nq + pm.finger_v
+        dt_req = float(settings["dt"])
+        u0 = float(self.finger.u_internal(sc.start.u0))
+        x = st.qv()
+        set_pose(pm, x, initial_pose(self.finger, self.obj, sc.start.s0, u0))
+        if pm.z_q >= 0:  # start a flat plate just below the compliant floor's surface
+            x[pm.z_q] = -min_depth(pm, sc, settings)
+        x[fq : fq + 3] = 0.0
+        st.set_qv(x)
+        settle(st, float(settings["settle_time"]), dt_req)
+        steps = math.ceil(float(settings["settle_time"]) / dt_req - 1e-9)
+
+        t_out = output_grid(sc.duration, sc.output_dt)
+        n_out = len(t_out)
+        self.rows: dict[str, Any] = {
+            "finger": np.zeros((n_out, 2)),
+            "pose": np.zeros((n_out, 3)),
+            "u": np.full(n_out, np.nan),
+            "s": np.full(n_out, np.nan),
+            "contact": np.empty(n_out, dtype=object),
+            "normal_force": np.zeros(n_out),
+        }
+        if self.mu_c > 0:
+            self.rows["tangential_force"] = np.zeros(n_out)
+            self.rows["finger_contact"] = np.full(n_out, "", dtype=object)
+        self.friction_prev = ""
+        self.events: list[Event] = []
+        self.u_prev = u0
+        self.mode_prev = self.label_prev = "start"
+        max_pen = float(settings["max_penetration"])
+        v_top = float(np.max(np.linalg.norm(self.motion.velocity(np.append(self.motion.breaks, t_out)), axis=1)))
+        speed_limit = float(settings["max_speed"]) + v_top
+        self.pen_max = 0.0
+        track_max = 0.0
+        h = h_min = dt_req
+        for i in range(n_out):
+            t_a = float(t_out[i])
+            if i < n_out - 1:
+                span = t_out[i + 1] - t_a
+                n_sub = max(1, math.ceil(span / dt_req - 1e-9))
+                h = span / n_sub
+            if abs(h - float(pm.plant.time_step())) > 1e-12 * h:
+                raise BackendError(
+                    f"output interval {span:.6g} s is not a whole number of dt = {dt_req:.6g} s steps "
+                    "(Drake's time step is fixed at build time)",
+                    kind="numerical",
+                    t=t_a,
+                )
+            if i == n_out - 1:  # the last row: the velocity a next step would get
+                xv = st.qv()
+                xv[fv : fv + 2] = (self.motion.position(t_a + h) - xv[fq : fq + 2]) / h
+                st.set_qv(xv)
+                self.record(i, t_a, max_pen)
+                break
+            h_min = min(h_min, h)
+            ts = t_a + h * np.arange(n_sub)
+            targets = self.motion.position(ts + h)
+            for k in range(n_sub):
+                xv = st.qv()
+                xv[fv : fv + 2] = (targets[k] - xv[fq : fq + 2]) / h
+                xv[fv + 2] = 0.0
+                st.set_qv(xv)
+                values = st.evaluate()
+                if k == 0:
+                    self.record(i, t_a, max_pen)
+                st.apply(values, float(ts[k] + h))
+                steps += 1
+                xn = st.qv()
+                track_max = max(track_max, math.hypot(xn[fq] - targets[k][0], xn[fq + 1] - targets[k][1]))
+            xn = st.qv()
+            if not np.all(np.isfinite(xn)):
+                raise BackendError(
+                    f"the Drake state is not finite at t = {t_out[i + 1]:.6g} s", kind="nan", t=float(t_out[i + 1])
+                )
+            vx, vy, _ = planar_v(pm, nq)
+            speed = math.hypot(xn[vx], xn[vy])
+            if speed > speed_limit:
+                raise BackendError(
+                    f"object speed {speed:.3g} m/s exceeds {speed_limit:.3g} m/s at t = {t_out[i + 1]:.6g} s",
+                    kind="unstable",
+                    t=float(t_out[i + 1]),
+                )
+
+        r = self.rows
+        return Trajectory(
+            t=t_out,
+            finger=r["finger"],
+            pose=r["pose"],
+            u=r["u"],
+            s=r["s"],
+            contact=r["contact"],
+            normal_force=r["normal_force"],
+            backend="drake",
+            scenario=sc.name,
+            events=tuple(self.events),
+            extra={k: r[k] for k in ("tangential_force", "finger_contact") if k in r},
+            meta={
+                "engine": "drake",
+                "engine_version": _drake_version(),
+                "penetration_max_m": float(self.pen_max),
+                "tracking_error_max_m": float(track_max),
+                "support_points": int(pm.n_support),
+                "support": pm.support,
+                "support_pressure": scenario_pressure(sc, self.obj).kind,
+                "steps": int(steps),
+                "dt_min_s": float(h_min),
+            },
+        )
+
+    def record(self, i: int, t: float, max_pen: float) -> None:
+        """Fill output row ``i`` (time ``t``) from the current state and the evaluated step."""
+        pm, sc, r = self.pm, self.scenario, self.rows
+        xv = self.st.qv()
+        fq = pm.finger_q
+        fpos = np.array([xv[fq], xv[fq + 1]])
+        x, y, th = get_pose(pm, xv)
+        r["finger"][i] = fpos
+        r["pose"][i] = (x, y, math.degrees(th))
+        cnt, pos, force, tangential, depth = self.finger_contact()
+        if depth > self.pen_max:
+            self.pen_max = depth
+            if depth > max_pen:
+                raise BackendError(
+                    f"the finger penetrates the object by {depth:.3g} m (max_penetration {max_pen:.3g} m) "
+                    f"at t = {t:.6g} s",
+                    kind="penetration",
+                    t=t,
+                )
+        r["normal_force"][i] = force if cnt else 0.0
+        if self.mu_c > 0:
+            r["tangential_force"][i] = tangential if cnt else 0.0
+            if not cnt:
+                mode = ""
+            elif force > 0.0:
+                mode = "slide" if abs(tangential) >= SLIDE_RATIO * self.mu_c * force else "stick"
+            else:
+                mode = self.friction_prev
+            r["finger_contact"][i] = mode
+            self.friction_prev = mode
+        if i == 0:  # the initial state, as the scenario defines it
+            s0 = sc.start.s0
+            r["u"][i], r["s"][i] = sc.start.u0, s0
+            r["contact"][i], self.label_prev = self.feature(s0, self.obj.point(s0))
+            self.mode_prev = r["contact"][i]
+            return
+        if cnt == 0:
+            r["contact"][i] = "none"
+            if self.mode_prev != "none":
+                self.events.append(Event(t, "contact_lost", f"{self.label_prev} -> none"))
+            self.mode_prev = "none"
+            return
+        u = float(self.finger.u_of_point(pos[:2] - fpos))
+        u = self.u_prev + math.remainder(u - self.u_prev, 2 * math.pi)
+        self.u_prev = u
+        c, s_ = math.cos(th), math.sin(th)
+        dx, dy = pos[0] - x, pos[1] - y
+        p_body = np.array([c * dx + s_ * dy, -s_ * dx + c * dy])
+        s_val = float(self.obj.s_of_point(p_body))
+        mode, label = self.feature(s_val, p_body)
+        r["u"][i] = math.degrees(u)
+        r["s"][i] = s_val
+        r["contact"][i] = mode
+        if self.mode_prev == "none":
+            self.events.append(Event(t, "recontact", f"none -> {label}"))
+        elif self.mode_prev != mode:
+            self.events.append(Event(t, f"{self.mode_prev}_to_{mode}", f"{self.label_prev} -> {label}"))
+        self.mode_prev, self.label_prev = mode, label

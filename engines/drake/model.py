@@ -1,0 +1,342 @@
+"""Building the Drake push model: a MultibodyPlant + SceneGraph diagram (imports pydrake).
+
+Bodies and joints (:func:`build_model`):
+
+* **Object**: a body whose frame is at the area centroid, on a :class:`PlanarJoint` (x, y,
+  theta) ``BODY_Z`` above the floor, so its planar coordinates are the pose. Its side walls
+  are a convex prism of the outline (an ellipse: Drake's ``Ellipsoid`` with its semi-axes,
+  touched at the equator) that only the finger touches.
+* **Support**, by ``support``:
+
+  - ``"feet"`` (default): the N weighted points of
+    :func:`pushpose.engines.support.pressure_support`, each a small sphere on its own child
+    body with a vertical :class:`PrismaticJoint` and mass ``m w_i``, in point contact with a
+    rigid half-space. A foot's load is its own weight whatever the object does (when the
+    feet's inertia would exceed the object's, as on a tripod, each foot gets ``kappa m w_i``
+    and a constant actuator force ``-(1 - kappa) m w_i g`` on its joint); the object body
+    keeps the rest of the rotational inertia and a token mass.
+  - ``"hydroelastic"``: the object (on a vertical prismatic joint under its planar one)
+    carries a rigid plate whose bottom face is the outline in about N triangles
+    (:func:`pushpose.engines.drake.meshes.plate_obj`) on a compliant hydroelastic
+    half-space. The flat face sinks evenly, so the pressure ``E depth / slab_thickness`` is
+    uniform over it; each triangle is one friction point at its centroid. Uniform pressure only.
+  - ``"spheres"`` (naive): the spheres welded to the object, a free rigid body (what a
+    Drake user gets by default). The push at wall height tilts it and moves weight onto
+    the leading spheres.
+
+* **Finger**: a heavy body (``finger_mass``) on its own planar joint whose velocity is set
+  before each step (see :mod:`pushpose.engines.drake.backend`); a disc is a vertical
+  cylinder taller than the walls, an ellipse an ellipsoid turned by the finger angle.
+  Finger and walls have Coulomb friction ``contact.mu`` (Drake combines two coefficients as
+  ``2 mu1 mu2 / (mu1 + mu2)``: both get ``mu_c``; a frictionless finger gets 0, the walls 1).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from pydrake.geometry import (
+    AddCompliantHydroelasticPropertiesForHalfSpace,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Convex,
+    Cylinder,
+    Ellipsoid,
+    HalfSpace,
+    Mesh,
+    CollisionFilterDeclaration,
+    GeometrySet,
+    ProximityProperties,
+    Sphere,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    PlanarJoint,
+    PrismaticJoint,
+    RotationalInertia,
+    SpatialInertia,
+)
+from pydrake.systems.framework import DiagramBuilder
+
+from pushpose.engines.drake.meshes import plate_obj, prism_obj
+from pushpose.engines.drake.settings import (
+    BODY_Z,
+    FINGER_HALF,
+    PLATE_THICKNESS,
+    SUPPORT_RADIUS,
+    WALL_HALF,
+)
+from pushpose.engines.drake.quadrature import support_rule
+from pushpose.engines.support import engine_outline
+from pushpose.errors import BackendError
+from pushpose.geometry import DiscFinger, EllipseFinger, EllipseShape, Finger, ObjectShape
+from pushpose.pressure import SupportPressure
+
+__all__ = ["DrakeModel", "build_model"]
+
+Array = NDArray[np.float64]
+
+#: The object body's own mass with "feet", relative to m (the feet carry the weight).
+BODY_MASS_FRACTION = 1e-6
+
+
+@dataclass
+class DrakeModel:
+    """A finalized push diagram and where its parts are.
+
+    ``plant``/``diagram``: the MultibodyPlant and its diagram; ``obj_q``/``obj_v`` the
+    object's planar joint's first position/velocity index (x, y, theta consecutive);
+    ``finger_q``/``finger_v`` the finger's (-1 without a finger); ``z_q`` the object's
+    vertical joint ("hydroelastic" only, else -1); ``free``: the object is a free body
+    ("spheres": ``obj_q`` starts its quaternion (w, x, y, z) and position, ``obj_v`` its
+    angular then translational velocity); ``points`` (N, 2) m and ``weights`` (N,) the support
+    points (for "hydroelastic" the base-triangle centroids and areas); ``wall_id``,
+    ``finger_id`` the geometry ids; ``actuation`` the constant actuation vector (may be empty).
+    """
+
+    diagram: Any
+    plant: Any
+    support: str
+    points: Array
+    weights: Array
+    obj_q: int
+    obj_v: int
+    z_q: int
+    free: bool
+    finger_q: int
+    finger_v: int
+    wall_id: Any
+    finger_id: Any
+    actuation: Array
+    tmpdir: Any = field(default=None, repr=False)
+
+    @property
+    def n_support(self) -> int:
+        return len(self.weights)
+
+
+def _props(
+    *, mu: float, stiffness: float | None, dissipation: float, relaxation: float | None
+) -> ProximityProperties:
+    props = ProximityProperties()
+    AddContactMaterial(
+        dissipation=dissipation,
+        point_stiffness=stiffness,
+        friction=CoulombFriction(mu, mu),
+        properties=props,
+    )
+    if relaxation is not None:
+        props.AddProperty("material", "relaxation_time", relaxation)
+    return props
+
+
+def build_model(
+    shape: ObjectShape,
+    settings: Mapping[str, Any],
+    *,
+    mass: float,
+    plane_mu: float,
+    g: float,
+    finger: Finger | None,
+    contact_mu: float,
+    pressure: SupportPressure | None,
+) -> DrakeModel:
+    """Build and finalize the push diagram for ``shape`` with the full ``settings``."""
+    dt = float(settings["dt"])
+    support = str(settings["support"])
+    approx = str(settings["contact_approximation"])
+    k_sup = float(settings["point_stiffness"])
+    k_fin = float(settings["finger_stiffness"])
+    diss = float(settings["dissipation"])
+    tau = float(settings["relaxation_time"]) or dt
+    relax = tau if approx == "sap" else None
+    hydro = support == "hydroelastic"
+
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(
+        time_step=dt,
+        discrete_contact_approximation=approx,
+        contact_model="hydroelastic_with_fallback" if hydro else "point",
+        use_sampled_output_ports=False,
+    )
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -g])
+    world = plant.world_body()
+    tmp = tempfile.TemporaryDirectory(prefix="pushpose-drake-")
+    tmpdir = Path(tmp.name)
+
+    # the floor: a half-space with friction mu (each support geometry has mu as well)
+    floor_props = _props(mu=plane_mu, stiffness=2 * k_sup, dissipation=diss, relaxation=relax)
+    if hydro:
+        AddCompliantHydroelasticPropertiesForHalfSpace(
+            float(settings["slab_thickness"]), float(settings["hydroelastic_modulus"]), floor_props
+        )
+    plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "floor", floor_props)
+
+    n_req = int(settings["support_points"])
+    com = np.zeros(2) if pressure is None else np.asarray(pressure.com, dtype=float)
+    i_total = mass * (shape.gyration_sq if pressure is None else pressure.gyration_sq)
+    outline = engine_outline(shape)
+    if hydro:
+        from pushpose.engines.drake.meshes import base_triangles
+
+        tris = base_triangles(outline, n_req)
+        cent = tris.mean(axis=1)
+        e1, e2 = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+        area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+        points, weights = cent, area / area.sum()
+    else:
+        points, weights = support_rule(shape, pressure, n_req, str(settings["support_rule"]))
+
+    sup_props = _props(mu=plane_mu, stiffness=2 * k_sup, dissipation=diss, relaxation=relax)
+    z_sphere = -BODY_Z + SUPPORT_RADIUS
+    # the feet's masses and the inertia they take from the object (numpy, before any body)
+    kappa, foot_mass, foot_rot = 1.0, np.zeros(len(weights)), np.zeros(len(weights))
+    if support == "feet":
+        d = points - com
+        i_full = float(mass * (weights * ((d * d).sum(1) + 0.4 * SUPPORT_RADIUS**2)).sum())
+        kappa = 1.0 if i_full < i_total else 0.5 * i_total / i_full
+        foot_mass = mass * weights * kappa
+        foot_rot = 0.4 * foot_mass * SUPPORT_RADIUS**2
+        i_feet = float((foot_mass * (d * d).sum(1) + foot_rot).sum())
+        body_mass = BODY_MASS_FRACTION * mass + (1.0 - kappa) * mass
+        izz = i_total - i_feet
+        if izz <= 0:  # a midpoint rule always leaves some: never build a wrong model
+            raise BackendError("support points carry more inertia than the object", kind="numerical")
+    else:
+        body_mass, izz = mass, i_total
+
+    instance = plant.AddModelInstance("object")
+    i_tilt = 0.5 * izz + body_mass * (2 * BODY_Z) ** 2 / 12  # "spheres" tilts: a prism 2 BODY_Z tall
+    obj = plant.AddRigidBody(
+        "object",
+        instance,
+        SpatialInertia.MakeFromCentralInertia(
+            body_mass, [float(com[0]), float(com[1]), 0.0], RotationalInertia(i_tilt, i_tilt, izz)
+        ),
+    )
+    plane_frame = plant.AddFrame(
+        FixedOffsetFrame("object_plane", world.body_frame(), RigidTransform([0.0, 0.0, BODY_Z]))
+    )
+    parent_frame = plane_frame
+    z_joint = planar = None
+    if hydro:  # the object's vertical dof sits between the world and its plane
+        lift = plant.AddRigidBody("lift", instance, SpatialInertia.Zero())
+        z_joint = plant.AddJoint(
+            PrismaticJoint("object_z", plane_frame, lift.body_frame(), [0.0, 0.0, 1.0], damping=0.0)
+        )
+        parent_frame = lift.body_frame()
+    if support != "spheres":  # "spheres" is a free body, Drake's default for an unjointed body
+        planar = plant.AddJoint(
+            PlanarJoint("object_planar", parent_frame, obj.body_frame(), [0.0, 0.0, 0.0])
+        )
+
+    actuation: list[float] = []
+    support_ids: list[Any] = []
+    if support == "feet":
+        for i, p in enumerate(points):
+            foot = plant.AddRigidBody(
+                f"foot{i}",
+                instance,
+                SpatialInertia.MakeFromCentralInertia(
+                    float(foot_mass[i]), [0.0, 0.0, 0.0], RotationalInertia(*[float(foot_rot[i])] * 3)
+                ),
+            )
+            mount = plant.AddFrame(
+                FixedOffsetFrame(f"foot{i}_mount", obj.body_frame(), RigidTransform([p[0], p[1], z_sphere]))
+            )
+            joint = plant.AddJoint(
+                PrismaticJoint(f"foot{i}_z", mount, foot.body_frame(), [0.0, 0.0, 1.0], damping=0.0)
+            )
+            if kappa < 1.0:  # the rest of the foot's load: a constant force down its joint
+                plant.AddJointActuator(f"foot{i}_load", joint)
+                actuation.append(-(1.0 - kappa) * mass * float(weights[i]) * g)
+            support_ids.append(
+                plant.RegisterCollisionGeometry(
+                    foot, RigidTransform(), Sphere(SUPPORT_RADIUS), f"foot{i}", sup_props
+                )
+            )
+    elif hydro:
+        plate, _ = plate_obj(tmpdir / "plate.obj", outline, n_req, 0.0, PLATE_THICKNESS)
+        plate_props = _props(mu=plane_mu, stiffness=2 * k_sup, dissipation=diss, relaxation=relax)
+        AddRigidHydroelasticProperties(1.0, plate_props)
+        support_ids.append(
+            plant.RegisterCollisionGeometry(
+                obj, RigidTransform([0.0, 0.0, -BODY_Z]), Mesh(str(plate)), "plate", plate_props
+            )
+        )
+    else:
+        for i, p in enumerate(points):
+            support_ids.append(
+                plant.RegisterCollisionGeometry(
+                    obj, RigidTransform([p[0], p[1], z_sphere]), Sphere(SUPPORT_RADIUS), f"sphere{i}", sup_props
+                )
+            )
+
+    # the walls, touched by the finger only
+    wall_mu = contact_mu if contact_mu > 0 else 1.0
+    wall_props = _props(mu=wall_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
+    if isinstance(shape, EllipseShape):
+        wall_shape = Ellipsoid(shape.a, shape.b, WALL_HALF)
+    else:
+        wall_shape = Convex(str(prism_obj(tmpdir / "walls.obj", outline, -WALL_HALF, WALL_HALF)))
+    wall_id = plant.RegisterCollisionGeometry(obj, RigidTransform(), wall_shape, "walls", wall_props)
+
+    finger_id = None
+    fjoint = None
+    if finger is not None:
+        fm = float(settings["finger_mass"])
+        fi = fm * 0.01**2
+        fbody = plant.AddRigidBody(
+            "finger",
+            plant.AddModelInstance("finger"),
+            SpatialInertia.MakeFromCentralInertia(fm, [0.0, 0.0, 0.0], RotationalInertia(fi, fi, fi)),
+        )
+        fjoint = plant.AddJoint(PlanarJoint("finger_planar", plane_frame, fbody.body_frame(), [0.0, 0.0, 0.0]))
+        finger_props = _props(mu=contact_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
+        X_FG = RigidTransform(RotationMatrix.MakeZRotation(float(finger.angle)), [0.0, 0.0, 0.0])
+        if isinstance(finger, DiscFinger):
+            fshape = Cylinder(float(finger.radius), 2 * FINGER_HALF)
+        elif isinstance(finger, EllipseFinger):
+            fshape = Ellipsoid(float(finger.a), float(finger.b), FINGER_HALF)
+        else:  # the backend rejects other fingers before building
+            raise BackendError(f"the drake backend cannot model a {type(finger).__name__}", kind="numerical")
+        finger_id = plant.RegisterCollisionGeometry(fbody, X_FG, fshape, "finger", finger_props)
+
+    # the supports touch the floor only: no broad-phase work on support-support pairs
+    # (N^2 / 2 of them) nor on supports against the walls or the finger
+    supports = GeometrySet(support_ids)
+    others = GeometrySet([wall_id] + ([finger_id] if finger_id is not None else []))
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeWithin(supports).ExcludeBetween(supports, others)
+    )
+    plant.Finalize()
+    diagram = builder.Build()
+    finger_q = fjoint.position_start() if fjoint is not None else -1
+    finger_v = fjoint.velocity_start() if fjoint is not None else -1
+    return DrakeModel(
+        diagram=diagram,
+        plant=plant,
+        support=support,
+        points=points,
+        weights=weights,
+        obj_q=planar.position_start() if planar is not None else obj.floating_positions_start(),
+        obj_v=planar.velocity_start() if planar is not None else obj.floating_velocities_start_in_v(),
+        free=planar is None,
+        z_q=z_joint.position_start() if z_joint is not None else -1,
+        finger_q=finger_q,
+        finger_v=finger_v,
+        wall_id=wall_id,
+        finger_id=finger_id,
+        actuation=np.array(actuation, dtype=float),
+        tmpdir=tmp,
+    )

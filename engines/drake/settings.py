@@ -1,0 +1,132 @@
+"""The Drake backend's tunables (``[backends.drake]`` in a scenario) and geometry constants.
+
+Importing this module does not import Drake.
+"""
+
+from __future__ import annotations
+
+from pushpose.engines.common import REFERENCE_CHECK
+from pushpose.simulator import Setting
+
+__all__ = ["BODY_Z", "FINGER_HALF", "PLATE_THICKNESS", "SETTINGS", "SUPPORT_RADIUS", "WALL_HALF"]
+
+# Heights (m): the object's body frame above the floor and the wall prism's half-height about
+# it; the finger is taller than the walls, so it meets them with its side. No tilting dofs:
+# heights do not enter the planar dynamics.
+BODY_Z = 0.02
+WALL_HALF = 0.005
+FINGER_HALF = 0.01
+#: Radius of a support sphere ("feet", "spheres"), m: it only sets where the floor contact is.
+SUPPORT_RADIUS = 1e-3
+#: Thickness of the hydroelastic base plate, m.
+PLATE_THICKNESS = 1e-3
+
+SETTINGS: tuple[Setting, ...] = (
+    Setting(
+        "dt", 1e-3, "s", "time step (shortened where needed so output times fall on steps)", minimum=1e-6
+    ),
+    Setting(
+        "support",
+        "feet",
+        "",
+        "support recipe: 'feet' (each support sphere on its own vertical prismatic joint, "
+        "point contact), 'hydroelastic' (a rigid plate with a finely triangulated base on a "
+        "compliant half-space) or 'spheres' (naive: all spheres welded to the object)",
+        choices=("feet", "hydroelastic", "spheres"),
+    ),
+    Setting(
+        "support_points",
+        36,
+        "",
+        "requested number of support points or base triangles (actual N in meta['support_points'])",
+        minimum=1,
+    ),
+    Setting(
+        "support_rule",
+        "gauss",
+        "",
+        "where the feet sit: 'midpoint' (one per cell, the MuJoCo backend's points) or 'gauss' "
+        "(three per sub-triangle; polar Gauss rule on an ellipse)",
+        choices=("midpoint", "gauss"),
+    ),
+    Setting(
+        "contact_approximation",
+        "lagged",
+        "",
+        "MultibodyPlant discrete_contact_approximation: 'tamsi' (the TAMSI solver) or "
+        "'lagged', 'similar', 'sap' (the SAP solver with that contact model)",
+        choices=("lagged", "similar", "sap", "tamsi"),
+    ),
+    Setting(
+        "point_stiffness",
+        1e4,
+        "N/m",
+        "point-contact stiffness of a support sphere on the floor (series of the two geometries)",
+        minimum=1e-9,
+    ),
+    Setting(
+        "finger_stiffness",
+        1e5,
+        "N/m",
+        "point-contact stiffness of the finger on the object's walls",
+        minimum=1e-9,
+    ),
+    Setting(
+        "dissipation",
+        1.0,
+        "s/m",
+        "Hunt-Crossley dissipation of every contact (tamsi, similar, lagged)",
+        minimum=0.0,
+    ),
+    Setting(
+        "relaxation_time",
+        0.0,
+        "s",
+        "SAP's linear-model relaxation time ('sap' only); 0 means dt",
+        minimum=0.0,
+    ),
+    Setting(
+        "hydroelastic_modulus",
+        1e6,
+        "Pa",
+        "hydroelastic modulus of the compliant floor ('hydroelastic' only)",
+        minimum=1e-9,
+    ),
+    Setting(
+        "slab_thickness",
+        0.01,
+        "m",
+        "thickness of the compliant floor's pressure field ('hydroelastic' only)",
+        minimum=1e-9,
+    ),
+    Setting("finger_mass", 1e5, "kg", "mass of the velocity-driven finger body", minimum=1e-6),
+    Setting(
+        "settle_time",
+        0.1,
+        "s",
+        "time the supports settle under gravity before the push (object and finger held still)",
+        minimum=0.0,
+    ),
+    Setting(
+        "max_penetration",
+        5e-4,
+        "m",
+        "fail (kind 'penetration') when the finger penetrates the object deeper",
+        minimum=0.0,
+    ),
+    Setting(
+        "vertex_tolerance",
+        1e-4,
+        "m",
+        "a contact point this close to a polygon vertex is reported as 'vertex'",
+        minimum=0.0,
+    ),
+    Setting(
+        "max_speed",
+        10.0,
+        "m/s",
+        "fail (kind 'unstable') when the object moves faster than this plus the finger's top speed",
+        minimum=0.0,
+    ),
+    REFERENCE_CHECK,
+)
