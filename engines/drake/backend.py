@@ -216,8 +216,9 @@ class DrakeSimulator(EngineSimulator):
         u0 = float(finger.u_internal(scenario.start.u0))
         x = st.qv()
         set_pose(pm, x, initial_pose(finger, obj, scenario.start.s0, u0))
-        x[st.nq + pm.finger_v : st.nq + pm.finger_v + 2] = FingerMotion.from_segments(scenario.motion).velocity(
-            np.array([0.5]))[0]
+        x[st.nq + pm.finger_v : st.nq + pm.finger_v + 2] = FingerMotion.from_segments(
+            scenario.motion
+        ).velocity(np.array([0.5]))[0]
         st.set_qv(x)
         simulator = Simulator(pm.diagram, st.ctx)
         simulator.Initialize()
@@ -311,7 +312,9 @@ class _PushRun:
         self.u_prev = u0
         self.mode_prev = self.label_prev = "start"
         max_pen = float(settings["max_penetration"])
-        v_top = float(np.max(np.linalg.norm(self.motion.velocity(np.append(self.motion.breaks, t_out)), axis=1)))
+        v_top = float(
+            np.max(np.linalg.norm(self.motion.velocity(np.append(self.motion.breaks, t_out)), axis=1))
+        )
         speed_limit = float(settings["max_speed"]) + v_top
         self.pen_max = 0.0
         track_max = 0.0
@@ -353,7 +356,9 @@ class _PushRun:
             xn = st.qv()
             if not np.all(np.isfinite(xn)):
                 raise BackendError(
-                    f"the Drake state is not finite at t = {t_out[i + 1]:.6g} s", kind="nan", t=float(t_out[i + 1])
+                    f"the Drake state is not finite at t = {t_out[i + 1]:.6g} s",
+                    kind="nan",
+                    t=float(t_out[i + 1]),
                 )
             vx, vy, _ = planar_v(pm, nq)
             speed = math.hypot(xn[vx], xn[vy])

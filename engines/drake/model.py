@@ -33,6 +33,7 @@ Bodies and joints (:func:`build_model`):
 
 from __future__ import annotations
 
+import logging
 import math
 import tempfile
 from collections.abc import Mapping
@@ -46,13 +47,13 @@ from pydrake.geometry import (
     AddCompliantHydroelasticPropertiesForHalfSpace,
     AddContactMaterial,
     AddRigidHydroelasticProperties,
+    CollisionFilterDeclaration,
     Convex,
     Cylinder,
     Ellipsoid,
+    GeometrySet,
     HalfSpace,
     Mesh,
-    CollisionFilterDeclaration,
-    GeometrySet,
     ProximityProperties,
     Sphere,
 )
@@ -68,6 +69,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import DiagramBuilder
 
 from pushpose.engines.drake.meshes import plate_obj, prism_obj
+from pushpose.engines.drake.quadrature import support_rule
 from pushpose.engines.drake.settings import (
     BODY_Z,
     FINGER_HALF,
@@ -75,7 +77,6 @@ from pushpose.engines.drake.settings import (
     SUPPORT_RADIUS,
     WALL_HALF,
 )
-from pushpose.engines.drake.quadrature import support_rule
 from pushpose.engines.support import engine_outline
 from pushpose.errors import BackendError
 from pushpose.geometry import DiscFinger, EllipseFinger, EllipseShape, Finger, ObjectShape
@@ -83,8 +84,14 @@ from pushpose.pressure import SupportPressure
 
 __all__ = ["DrakeModel", "build_model"]
 
+# Drake warns on every build that a rigid half-space takes no part in deformable contact
+# (there is none here); keep its warnings out of the harness's output, errors still show.
+logging.getLogger("drake").setLevel(logging.ERROR)
+
 Array = NDArray[np.float64]
 
+#: Vertical semi-axis of an ellipse's ellipsoid walls, m (``ellipse_walls = "ellipsoid"``).
+ELLIPSOID_HALF = 0.05
 #: The object body's own mass with "feet", relative to m (the feet carry the weight).
 BODY_MASS_FRACTION = 1e-6
 
@@ -180,7 +187,7 @@ def build_model(
         AddCompliantHydroelasticPropertiesForHalfSpace(
             float(settings["slab_thickness"]), float(settings["hydroelastic_modulus"]), floor_props
         )
-    plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "floor", floor_props)
+    floor_id = plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(), "floor", floor_props)
 
     n_req = int(settings["support_points"])
     com = np.zeros(2) if pressure is None else np.asarray(pressure.com, dtype=float)
@@ -236,9 +243,7 @@ def build_model(
         )
         parent_frame = lift.body_frame()
     if support != "spheres":  # "spheres" is a free body, Drake's default for an unjointed body
-        planar = plant.AddJoint(
-            PlanarJoint("object_planar", parent_frame, obj.body_frame(), [0.0, 0.0, 0.0])
-        )
+        planar = plant.AddJoint(PlanarJoint("object_planar", parent_frame, obj.body_frame(), [0.0, 0.0, 0.0]))
 
     actuation: list[float] = []
     support_ids: list[Any] = []
@@ -278,17 +283,24 @@ def build_model(
         for i, p in enumerate(points):
             support_ids.append(
                 plant.RegisterCollisionGeometry(
-                    obj, RigidTransform([p[0], p[1], z_sphere]), Sphere(SUPPORT_RADIUS), f"sphere{i}", sup_props
+                    obj,
+                    RigidTransform([p[0], p[1], z_sphere]),
+                    Sphere(SUPPORT_RADIUS),
+                    f"sphere{i}",
+                    sup_props,
                 )
             )
 
     # the walls, touched by the finger only
     wall_mu = contact_mu if contact_mu > 0 else 1.0
     wall_props = _props(mu=wall_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
-    if isinstance(shape, EllipseShape):
-        wall_shape = Ellipsoid(shape.a, shape.b, WALL_HALF)
+    if isinstance(shape, EllipseShape) and settings["ellipse_walls"] == "ellipsoid":
+        # tall (semi-axis ELLIPSOID_HALF): near the equator, where the finger touches, it is
+        # almost an elliptic cylinder, so the penetration query's normal is nearly horizontal
+        wall_shape = Ellipsoid(shape.a, shape.b, ELLIPSOID_HALF)
     else:
-        wall_shape = Convex(str(prism_obj(tmpdir / "walls.obj", outline, -WALL_HALF, WALL_HALF)))
+        wall_outline = engine_outline(shape, int(settings["ellipse_sides"]))
+        wall_shape = Convex(str(prism_obj(tmpdir / "walls.obj", wall_outline, -WALL_HALF, WALL_HALF)))
     wall_id = plant.RegisterCollisionGeometry(obj, RigidTransform(), wall_shape, "walls", wall_props)
 
     finger_id = None
@@ -301,13 +313,20 @@ def build_model(
             plant.AddModelInstance("finger"),
             SpatialInertia.MakeFromCentralInertia(fm, [0.0, 0.0, 0.0], RotationalInertia(fi, fi, fi)),
         )
-        fjoint = plant.AddJoint(PlanarJoint("finger_planar", plane_frame, fbody.body_frame(), [0.0, 0.0, 0.0]))
+        fjoint = plant.AddJoint(
+            PlanarJoint("finger_planar", plane_frame, fbody.body_frame(), [0.0, 0.0, 0.0])
+        )
         finger_props = _props(mu=contact_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
         X_FG = RigidTransform(RotationMatrix.MakeZRotation(float(finger.angle)), [0.0, 0.0, 0.0])
         if isinstance(finger, DiscFinger):
             fshape = Cylinder(float(finger.radius), 2 * FINGER_HALF)
         elif isinstance(finger, EllipseFinger):
-            fshape = Ellipsoid(float(finger.a), float(finger.b), FINGER_HALF)
+            # a convex prism of the inscribed polygon (Drake's Ellipsoid against the walls'
+            # mesh gave contact normals far enough off to turn the object 10 deg wrong)
+            n_f = int(settings["ellipse_sides"])
+            t = np.linspace(0.0, 2 * math.pi, n_f, endpoint=False)
+            f_outline = np.stack([finger.a * np.cos(t), finger.b * np.sin(t)], axis=1)
+            fshape = Convex(str(prism_obj(tmpdir / "finger.obj", f_outline, -FINGER_HALF, FINGER_HALF)))
         else:  # the backend rejects other fingers before building
             raise BackendError(f"the drake backend cannot model a {type(finger).__name__}", kind="numerical")
         finger_id = plant.RegisterCollisionGeometry(fbody, X_FG, fshape, "finger", finger_props)
@@ -317,7 +336,10 @@ def build_model(
     supports = GeometrySet(support_ids)
     others = GeometrySet([wall_id] + ([finger_id] if finger_id is not None else []))
     scene_graph.collision_filter_manager().Apply(
-        CollisionFilterDeclaration().ExcludeWithin(supports).ExcludeBetween(supports, others)
+        CollisionFilterDeclaration()
+        .ExcludeWithin(supports)
+        .ExcludeBetween(supports, others)
+        .ExcludeBetween(GeometrySet([wall_id]), GeometrySet([floor_id]))
     )
     plant.Finalize()
     diagram = builder.Build()

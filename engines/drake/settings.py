@@ -50,6 +50,20 @@ SETTINGS: tuple[Setting, ...] = (
         choices=("midpoint", "gauss"),
     ),
     Setting(
+        "ellipse_walls",
+        "mesh",
+        "",
+        "an ellipse's walls: 'mesh' (convex prism of the 128-gon) or 'ellipsoid' (Drake's primitive)",
+        choices=("mesh", "ellipsoid"),
+    ),
+    Setting(
+        "ellipse_sides",
+        512,
+        "",
+        "sides of the inscribed polygon an ellipse's mesh walls are (each facet has one normal)",
+        minimum=8,
+    ),
+    Setting(
         "contact_approximation",
         "lagged",
         "",
