@@ -302,6 +302,27 @@ def _cmd_assumptions(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_scorecard(args: argparse.Namespace) -> int:
+    from pushpose.studies.scorecard import run_scorecard
+
+    doc = run_scorecard(
+        args.out,
+        engines=args.engines,
+        quick=args.quick,
+        cache=args.cache,
+        docs=args.docs,
+        recipe_samples=args.recipe_samples,
+        workers=args.workers,
+        progress=not args.quiet,
+        command=" ".join(["pushpose", *sys.argv[1:]]),
+    )
+    print(
+        f"scorecard of {len(doc['rows'])} engine recipes in {doc['elapsed_s']:.0f} s -> {args.out}",
+        file=sys.stderr,
+    )
+    return 0
+
+
 def _cmd_warmup(args: argparse.Namespace) -> int:
     from pushpose.analytic.warmup import warmup
 
@@ -451,6 +472,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_assumptions)
+
+    p = sub.add_parser(
+        "scorecard", help="per engine and recipe: accuracy, convergence order, wall time, overhead"
+    )
+    p.add_argument("--out", required=True, help="output folder (scorecard.json, scorecard.md)")
+    p.add_argument("--engine", action="append", dest="engines", help="engine to score (repeat; default: all)")
+    p.add_argument("--quick", action="store_true", help="one sweep, two samples, short convergence (CI)")
+    p.add_argument("--cache", default=None, help="where pushes are kept and reused (default: OUT/runs)")
+    p.add_argument("--docs", default=None, help="Markdown file whose scorecard block to replace")
+    p.add_argument(
+        "--recipe-samples", type=int, default=None, help="samples per sweep for non-default recipes"
+    )
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_scorecard)
 
     p = sub.add_parser("warmup", help="compile the analytic model once (numba caches it on disk)")
     p.set_defaults(func=_cmd_warmup)

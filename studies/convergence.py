@@ -113,6 +113,11 @@ RECIPES: dict[str, tuple[tuple[Recipe, bool], ...]] = {
         (Recipe("mujoco", "feet", True, (16, 64, 256, 1024)), True),
         (Recipe("mujoco", "spheres", False, (16, 64, 256, 1024)), True),
     ),
+    "drake": (
+        (Recipe("drake", "feet", True, (12, 36, 81, 144)), True),
+        (Recipe("drake", "spheres", False, (12, 36, 81)), True),
+        (Recipe("drake", "hydroelastic", False, (64, 256, 1024)), False),
+    ),
 }
 
 

@@ -178,6 +178,20 @@ class DrakeSimulator(EngineSimulator):
 
     name = "drake"
     settings = SETTINGS
+    #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
+    scorecard_recipes = (
+        ("default", "default", {}, "feet on prismatic joints, 36 Gauss points, lagged"),
+        ("best", "best", {"support_points": 144}, "feet, 144 Gauss points"),
+        ("naive", "naive", {"support": "spheres"}, "spheres welded to a free body"),
+        (
+            "hydroelastic",
+            "alternative",
+            {"support": "hydroelastic", "support_points": 256},
+            "rigid plate of 243 triangles on a compliant half-space",
+        ),
+        ("sap", "alternative", {"contact_approximation": "sap"}, "feet with the SAP contact model"),
+        ("tamsi", "alternative", {"contact_approximation": "tamsi"}, "feet with the TAMSI solver"),
+    )
 
     @classmethod
     def version(cls) -> str:
@@ -203,7 +217,7 @@ class DrakeSimulator(EngineSimulator):
 
     @classmethod
     def raw_step_seconds(cls, scenario: Scenario, steps: int = 200, **overrides: Any) -> float:
-        """Wall time (s) of one step of Drake's own ``Simulator`` on the push model of
+        """CPU time (s) of one step of Drake's own ``Simulator`` on the push model of
         ``scenario`` (the finger moving at constant speed into the object, no Python per step),
         the denominator of the scorecard's overhead."""
         from pydrake.systems.analysis import Simulator
@@ -224,9 +238,9 @@ class DrakeSimulator(EngineSimulator):
         simulator.Initialize()
         dt = float(settings["dt"])
         simulator.AdvanceTo(10 * dt)  # warm caches
-        start = time.perf_counter()
+        start = time.process_time()
         simulator.AdvanceTo((10 + steps) * dt)
-        return (time.perf_counter() - start) / steps
+        return (time.process_time() - start) / steps
 
 
 class _PushRun:

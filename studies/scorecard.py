@@ -1,0 +1,603 @@
+"""``pushpose scorecard``: one table per engine and recipe, from one run.
+
+For every available engine backend (everything registered except ``analytic``, the
+reference) and each of its scorecard recipes (:func:`recipes_for`), the command measures:
+
+* **accuracy**: on every bundled sweep (``scenarios/*.toml`` with a ``[sweep]``), the worst
+  and median over the non-sensitive samples of max |Δu|, |Δθ_end| and the end centroid
+  distance against the analytic backend (the ``pushpose run`` metrics). The ``default``
+  recipe runs every sample; the others (``best``, ``naive``, alternatives) a subset of
+  ``recipe_samples`` evenly spaced samples per sweep, to bound the cost;
+* **convergence order** in support points N and time step dt of the default recipe, from
+  :func:`pushpose.studies.convergence.run_study` on a few Figure 5 samples: the slope of
+  log(worst max |Δu| against the analytic model) over log N, and of log(worst max |Δu|
+  against the finest dt) over log dt (the analytic error is the support quadrature's);
+* **wall time per 1 s push**: the median over the recipe's pushes of wall time / duration
+  (on a shared machine this includes waiting for a core), and the CPU time of one Figure 5
+  push (the backend's ``_simulate``, per second pushed);
+* **overhead**: that push's CPU time ÷ (its steps × the raw step CPU time of the same
+  model), the raw step from the backend's ``raw_step_seconds(scenario, **settings)``. CPU
+  (process) time, not wall time, so other processes on the machine do not enter the ratio.
+
+Extending it to a new backend. A backend class may define
+
+* ``scorecard_recipes``: a tuple of ``(name, role, settings, doc)`` with role one of
+  ``"default"``, ``"best"``, ``"naive"``, ``"alternative"`` (without it the backend is scored
+  at its defaults only);
+* ``raw_step_seconds(scenario, **settings) -> float`` (classmethod): CPU time of one step
+  of the engine's own stepping on the push model of ``scenario``, without the backend's
+  per-step Python (without it the overhead column says why it is missing);
+* an entry in :data:`pushpose.studies.convergence.RECIPES` for the convergence columns.
+
+For the built-in pymunk and MuJoCo backends, which predate this, :data:`BUILTIN_RECIPES`
+and :data:`RAW_STEP_ADAPTORS` give the same information from outside.
+
+Output in ``out`` (atomic): ``scorecard.json`` (every figure, with the command), and
+``scorecard.md``; with ``docs``, the table replaces the block between
+``<!-- scorecard:begin -->`` and ``<!-- scorecard:end -->`` in that Markdown file. Pushes are
+cached under ``cache`` (default ``out/runs``) by the runner's keys, so a rerun is cheap.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pushpose.atomic import atomic_write_text, output_folder
+from pushpose.errors import ScenarioError
+from pushpose.scenario import Scenario, Sweep, load_scenario
+
+__all__ = [
+    "BUILTIN_RECIPES",
+    "QUICK",
+    "RAW_STEP_ADAPTORS",
+    "ScoreRecipe",
+    "bundled_sweeps",
+    "recipes_for",
+    "run_scorecard",
+]
+
+MARK_BEGIN = "<!-- scorecard:begin -->"
+MARK_END = "<!-- scorecard:end -->"
+ROLES = ("default", "best", "naive", "alternative")
+
+
+@dataclass(frozen=True)
+class ScoreRecipe:
+    """One way to run an engine: ``settings`` over its defaults; ``role`` (see ``ROLES``)."""
+
+    engine: str
+    name: str
+    role: str
+    settings: tuple[tuple[str, Any], ...]
+    doc: str = ""
+
+    @property
+    def label(self) -> str:
+        return f"{self.engine} {self.name}"
+
+
+#: Recipes of the built-in engines whose classes carry no ``scorecard_recipes``: the best
+#: and naive settings are those the convergence study and docs/backends.md measured.
+BUILTIN_RECIPES: dict[str, tuple[tuple[str, str, dict[str, Any], str], ...]] = {
+    "pymunk": (
+        ("default", "default", {}, "implicit support friction, N = 256"),
+        ("best", "best", {"support_points": 4096}, "implicit, N = 4096"),
+        ("naive", "naive", {"support": "pivots", "support_points": 256}, "pivot joints"),
+    ),
+    "mujoco": (
+        ("default", "default", {}, "feet, N = 256"),
+        ("best", "best", {"support_points": 1024}, "feet, N = 1024"),
+        ("naive", "naive", {"support": "spheres"}, "spheres rigid on the object"),
+    ),
+}
+
+
+def recipes_for(engine: str) -> list[ScoreRecipe]:
+    """The scorecard recipes of ``engine``: its class's ``scorecard_recipes``, else
+    :data:`BUILTIN_RECIPES`, else its defaults alone. The first is the ``default`` one."""
+    from pushpose.registry import get_backend
+
+    cls = get_backend(engine)
+    table = getattr(cls, "scorecard_recipes", None) or BUILTIN_RECIPES.get(engine)
+    if not table:
+        return [ScoreRecipe(engine, "default", "default", (), "the backend's defaults")]
+    out = []
+    for name, role, settings, doc in table:
+        if role not in ROLES:
+            raise ScenarioError(f"scorecard recipe '{name}' of '{engine}' has unknown role '{role}'")
+        cls.resolve_settings(settings, where=f"scorecard_recipes.{name}", file=None)
+        out.append(ScoreRecipe(engine, name, role, tuple(sorted(settings.items())), doc))
+    if out[0].role != "default" or out[0].settings:
+        raise ScenarioError(f"the first scorecard recipe of '{engine}' must be its defaults")
+    return out
+
+
+def bundled_sweeps() -> list[Path]:
+    """The bundled scenario files that have a ``[sweep]``, sorted by name."""
+    base = resources.files("pushpose.scenarios")
+    paths = []
+    for entry in sorted(base.iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            with resources.as_file(entry) as p:
+                if load_scenario(p).sweep is not None:
+                    paths.append(Path(p))
+    return paths
+
+
+def _subsample(sc: Scenario, k: int | None) -> Scenario:
+    if sc.sweep is None or k is None or k >= len(sc.sweep.values):
+        return sc
+    # evenly spaced, without the sweep's two ends (often a vertex, hence sensitive)
+    idx = np.unique(np.round(np.linspace(0, len(sc.sweep.values) - 1, k + 2)).astype(int)[1:-1])
+    return dataclasses.replace(sc, sweep=Sweep(sc.sweep.parameter, tuple(sc.sweep.values[i] for i in idx)))
+
+
+def _with_settings(sc: Scenario, engine: str, settings: Mapping[str, Any]) -> Scenario:
+    tables = {k: dict(v) for k, v in sc.backends.items()}
+    tables[engine] = {**tables.get(engine, {}), **dict(settings)}
+    return dataclasses.replace(sc, backends=tables)
+
+
+def _run(
+    scenarios: Sequence[Scenario], backends: Sequence[str], out: Path, workers: int | None, progress: bool
+):
+    """Run scenario objects like ``pushpose run`` (same cache layout and keys); the metrics."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    from pushpose.studies import runner
+
+    chosen = list(dict.fromkeys([runner.REFERENCE, *backends]))
+    output_folder(out, "data/cache")
+    jobs, skipped = runner.plan_jobs(scenarios, chosen, out)
+    results = {}
+    todo = []
+    for job in jobs:
+        job.path.parent.mkdir(parents=True, exist_ok=True)
+        cached = runner._load_cached(job)
+        if cached is None:
+            todo.append(job)
+        else:
+            results[(job.scenario_name, job.index, job.backend)] = cached
+    n_workers = workers or min(os.cpu_count() or 1, max(1, len(todo)))
+    if progress and todo:
+        print(f"scorecard: {len(todo)} pushes to compute in {out}", file=sys.stderr)
+    order = sorted(todo, key=lambda j: j.backend == runner.REFERENCE)
+    if n_workers == 1 or len(order) <= 1:
+        for job in order:
+            runner._run_job(job)
+    else:
+        with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn")) as pool:
+            for fut in as_completed([pool.submit(runner._run_job, job) for job in order]):
+                fut.result()
+    for job in todo:
+        cached = runner._load_cached(job)
+        if cached is None:
+            raise RuntimeError(f"push {job.scenario_name}[{job.index}] on {job.backend} left no result")
+        results[(job.scenario_name, job.index, job.backend)] = cached
+    _samples, metrics, _tidy = runner._tabulate(scenarios, chosen, jobs, results, False)
+    return metrics, skipped
+
+
+def _stat(values: pd.Series, how: str) -> float:
+    v = values.dropna()
+    if not len(v):
+        return math.nan
+    return float(v.max() if how == "max" else v.median())
+
+
+def _accuracy(metrics: pd.DataFrame, durations: Mapping[str, float]) -> dict[str, Any]:
+    """Per sweep and overall: worst / median over non-sensitive samples, failures, wall time."""
+    per: dict[str, Any] = {}
+    for name, g in metrics.groupby("scenario", sort=True):
+        ok = g[(g["status"] == "ok") & ~g["sensitive"].astype(bool)]
+        per[str(name)] = {
+            "samples": len(g),
+            "non_sensitive": int((~g["sensitive"].astype(bool)).sum()),
+            "failed": int((g["status"] != "ok").sum()),
+            "failed_non_sensitive": int(((g["status"] != "ok") & ~g["sensitive"].astype(bool)).sum()),
+            "u_max_worst_deg": _stat(ok["u_max_deg"], "max"),
+            "u_max_median_deg": _stat(ok["u_max_deg"], "median"),
+            "theta_end_worst_deg": _stat(ok["theta_end_deg"], "max"),
+            "theta_end_median_deg": _stat(ok["theta_end_deg"], "median"),
+            "position_end_worst_m": _stat(ok["position_end_m"], "max"),
+            "position_end_median_m": _stat(ok["position_end_m"], "median"),
+            "errors": sorted(set(g.loc[g["status"] != "ok", "error"].astype(str)))[:3],
+        }
+    done = metrics[metrics["status"] == "ok"]
+    wall = (done["wall_time_s"] / done["scenario"].map(durations)).dropna()
+    ok = metrics[(metrics["status"] == "ok") & ~metrics["sensitive"].astype(bool)]
+    return {
+        "sweeps": per,
+        "u_max_worst_deg": _stat(ok["u_max_deg"], "max"),
+        "u_max_median_deg": _stat(ok["u_max_deg"], "median"),
+        "theta_end_worst_deg": _stat(ok["theta_end_deg"], "max"),
+        "position_end_worst_m": _stat(ok["position_end_m"], "max"),
+        "failed": int((metrics["status"] != "ok").sum()),
+        "failed_non_sensitive": int(((metrics["status"] != "ok") & ~metrics["sensitive"].astype(bool)).sum()),
+        "pushes": len(metrics),
+        "wall_per_push_s": float(wall.median()) if len(wall) else math.nan,
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# Raw step time: the backend's own method, or an adaptor for the older built-ins
+# ---------------------------------------------------------------------------------------
+
+
+def _mujoco_raw(cls: type, scenario: Scenario, settings: Mapping[str, Any], steps: int = 300) -> float:
+    """mj_step on the MuJoCo backend's own model of ``scenario`` (finger moving at 0.1 m/s)."""
+    import importlib
+
+    import mujoco
+
+    from pushpose.geometry import initial_pose, make_finger, make_object
+    from pushpose.pressure import scenario_pressure
+
+    build = None
+    for mod in (cls.__module__, "pushpose.engines.mujoco.model", "pushpose.engines.mujoco_backend"):
+        try:
+            build = getattr(importlib.import_module(mod), "build_model", None)
+        except ImportError:
+            continue
+        if build is not None:
+            break
+    if build is None:
+        raise RuntimeError("no build_model found next to the MuJoCo backend")
+    obj, finger = make_object(scenario.object), make_finger(scenario.finger)
+    full = cls.resolve_settings(settings, where="settings", file=None)
+    pm = build(
+        obj,
+        full,
+        mass=scenario.object.mass,
+        plane_mu=scenario.plane.mu,
+        g=scenario.plane.g,
+        finger=finger,
+        contact_mu=scenario.contact.mu,
+        pressure=scenario_pressure(scenario, obj),
+    )
+    m, d = pm.model, mujoco.MjData(pm.model)
+    u0 = float(finger.u_internal(scenario.start.u0))
+    d.qpos[pm.obj_qpos : pm.obj_qpos + 3] = initial_pose(finger, obj, scenario.start.s0, u0)
+    d.qvel[pm.finger_dof + 1] = 0.1
+    for _ in range(20):
+        mujoco.mj_step(m, d)
+    start = time.process_time()
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    return (time.process_time() - start) / steps
+
+
+def _pymunk_raw(cls: type, scenario: Scenario, settings: Mapping[str, Any], steps: int = 300) -> float:
+    """``space.step`` (with the backend's support-friction callback) on its own model."""
+    import importlib
+
+    run_cls = None
+    for mod in (cls.__module__, "pushpose.engines.pymunk.model", "pushpose.engines.pymunk_backend"):
+        try:
+            run_cls = getattr(importlib.import_module(mod), "_Run", None)
+        except ImportError:
+            continue
+        if run_cls is not None:
+            break
+    if run_cls is None:
+        raise RuntimeError("no _Run model class found next to the pymunk backend")
+    run = run_cls(scenario, cls.resolve_settings(settings, where="settings", file=None))
+    run.fbody.velocity = (0.0, 0.1)
+    for _ in range(20):
+        run.space.step(run.dt)
+    start = time.process_time()
+    for _ in range(steps):
+        run.space.step(run.dt)
+    return (time.process_time() - start) / steps
+
+
+#: Raw-step timers for backends that have no ``raw_step_seconds`` of their own.
+RAW_STEP_ADAPTORS: dict[str, Callable[..., float]] = {"mujoco": _mujoco_raw, "pymunk": _pymunk_raw}
+
+
+def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
+    """One push's wall time, its steps and the raw step time of the same model."""
+    from pushpose.registry import get_backend
+
+    cls = get_backend(recipe.engine)
+    settings = dict(recipe.settings)
+    out: dict[str, Any] = {"overhead": math.nan, "raw_step_s": math.nan, "steps": math.nan, "cpu_s": math.nan}
+    sim = cls(**settings)
+    try:  # the backend's own push (``_simulate``, the PushSimulator contract): CPU seconds
+        cpu0 = time.process_time()
+        traj = sim._simulate(scenario, sim.settings_for(scenario))
+        cpu = time.process_time() - cpu0
+    except Exception as exc:  # a failed push is a figure we cannot give, not a crash
+        out["note"] = f"push failed: {type(exc).__name__}: {exc}"
+        return out
+    steps = traj.meta.get("steps")
+    out.update(cpu_s=cpu, steps=steps, cpu_per_push_s=cpu / scenario.duration)
+    try:
+        if hasattr(cls, "raw_step_seconds"):
+            raw = float(cls.raw_step_seconds(scenario, **settings))
+        elif recipe.engine in RAW_STEP_ADAPTORS:
+            raw = float(RAW_STEP_ADAPTORS[recipe.engine](cls, scenario, settings))
+        else:
+            out["note"] = "the backend has no raw_step_seconds"
+            return out
+    except Exception as exc:
+        out["note"] = f"raw step not measured: {type(exc).__name__}: {exc}"
+        return out
+    out["raw_step_s"] = raw
+    if steps:
+        out["overhead"] = cpu / (float(steps) * raw)
+    else:
+        out["note"] = "the backend reports no step count (meta['steps'])"
+    return out
+
+
+def _order(x: Sequence[float], y: Sequence[float]) -> float:
+    """Least-squares slope of log y over log x (finite, positive points only)."""
+    pts = [
+        (math.log(a), math.log(b)) for a, b in zip(x, y, strict=True) if a > 0 and b > 0 and math.isfinite(b)
+    ]
+    if len(pts) < 2:
+        return math.nan
+    lx, ly = np.array(pts).T
+    return float(np.polyfit(lx, ly, 1)[0])
+
+
+def _convergence(
+    engine: str, recipe: ScoreRecipe, cache: Path, quick: bool, progress: bool
+) -> dict[str, Any]:
+    from pushpose.studies import convergence
+
+    known = [r for r, _ in convergence.RECIPES.get(engine, ())]
+    if not known:
+        return {"note": f"no convergence recipes for '{engine}' in pushpose.studies.convergence.RECIPES"}
+    base = known[0]
+    kw = QUICK["convergence"] if quick else FULL["convergence"]
+    n_values = base.n_values[: kw["n_count"]] if kw["n_count"] else base.n_values
+    df = convergence.run_study(
+        cache / f"convergence-{engine}",
+        engines=(engine,),
+        recipes=(base.support,),
+        samples=kw["samples"],
+        n_values=n_values or None,
+        dt_values=kw["dt_values"],
+        progress=progress,
+    )
+    ok = df[df["status"] == "ok"]
+    n_curve = ok[ok["sweep"] == "N"].groupby("support_points")["u_max_deg"].max()
+    dt_curve = ok[ok["sweep"] == "dt"].groupby("dt_s")["u_self_deg"].max()
+    dt_curve = dt_curve[dt_curve.index > dt_curve.index.min()] if len(dt_curve) > 1 else dt_curve
+    return {
+        "recipe": base.support,
+        "n_curve": {int(k): float(v) for k, v in n_curve.items()},
+        "dt_curve": {float(k): float(v) for k, v in dt_curve.items()},
+        "dt_analytic_curve": {
+            float(k): float(v) for k, v in ok[ok["sweep"] == "dt"].groupby("dt_s")["u_max_deg"].max().items()
+        },
+        # error ~ N^-p: the order is minus the slope; error ~ dt^q: the slope
+        "order_N": -_order(list(n_curve.index), list(n_curve.values)),
+        "order_dt": _order(list(dt_curve.index), list(dt_curve.values)),
+        "failed": int((df["status"] != "ok").sum()),
+        "samples_s0_m": list(kw["samples"]),
+    }
+
+
+#: ``run_scorecard`` options of ``--quick`` (a CI smoke run) and of the full run.
+QUICK: dict[str, Any] = {
+    "sweeps": ("figure5-triangle",),
+    "default_samples": 2,
+    "recipe_samples": 2,
+    "convergence": {"samples": (0.05,), "n_count": 2, "dt_values": (2.5e-3, 1e-3)},
+}
+FULL: dict[str, Any] = {
+    "default_samples": None,
+    "recipe_samples": 8,
+    "convergence": {"samples": (0.05, 0.14), "n_count": 0, "dt_values": (5e-3, 2.5e-3, 1e-3, 5e-4)},
+}
+
+
+def run_scorecard(
+    out_dir: str | Path,
+    *,
+    engines: Sequence[str] | None = None,
+    quick: bool = False,
+    cache: str | Path | None = None,
+    docs: str | Path | None = None,
+    recipe_samples: int | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    command: str = "",
+) -> dict[str, Any]:
+    """Measure the scorecard and write ``scorecard.json`` and ``scorecard.md`` (and the docs block).
+
+    ``engines``: backends to score (default: every available one but ``analytic``);
+    ``recipe_samples`` replaces the per-sweep sample count of the non-default recipes.
+    Returns the JSON document. Raises :class:`ScenarioError` for an unknown or unavailable
+    engine and a docs file without the markers.
+    """
+    from pushpose.registry import get_backend, list_backends
+
+    out = output_folder(out_dir)
+    cache_dir = Path(cache) if cache is not None else out / "runs"
+    opts = QUICK if quick else FULL
+    k_recipe = recipe_samples if recipe_samples is not None else opts["recipe_samples"]
+    if engines is None:
+        engines = [b.name for b in list_backends() if b.available and b.name != "analytic"]
+    engines = list(dict.fromkeys(engines))
+    if not engines:
+        raise ScenarioError("no engine to score", key="--engine")
+    for e in engines:
+        if e == "analytic":
+            raise ScenarioError("analytic is the reference, not an engine to score", key="--engine")
+        get_backend(e)  # unknown -> ScenarioError, not installed -> BackendUnavailable
+    docs_path = Path(docs) if docs is not None else None
+    if docs_path is not None:
+        text = docs_path.read_text() if docs_path.exists() else ""
+        if MARK_BEGIN not in text or MARK_END not in text:
+            raise ScenarioError(f"no '{MARK_BEGIN}' ... '{MARK_END}' block to replace", file=str(docs_path))
+
+    started = time.perf_counter()
+    paths = bundled_sweeps()
+    scenarios = [load_scenario(p) for p in paths]
+    if quick:
+        scenarios = [sc for sc in scenarios if sc.name in QUICK["sweeps"]]
+    durations = {sc.name: sc.duration for sc in scenarios}
+    recipes = {e: recipes_for(e) for e in engines}
+
+    # accuracy: the defaults on every sample (one run for all engines), the rest on a subset
+    base = [_subsample(sc, opts["default_samples"]) for sc in scenarios]
+    metrics, skipped = _run(base, engines, cache_dir / "defaults", workers, progress)
+    rows: list[dict[str, Any]] = []
+    for e in engines:
+        for r in recipes[e]:
+            if r.role == "default":
+                m = metrics[metrics["backend"] == e]
+            else:
+                scs = [_with_settings(_subsample(sc, k_recipe), e, dict(r.settings)) for sc in scenarios]
+                m, _ = _run(scs, [e], cache_dir / f"{e}-{r.name}", workers, progress)
+                m = m[m["backend"] == e]
+            rows.append(
+                {
+                    "engine": e,
+                    "recipe": r.name,
+                    "role": r.role,
+                    "settings": dict(r.settings),
+                    "doc": r.doc,
+                    "accuracy": _accuracy(m, durations),
+                }
+            )
+
+    # convergence of each engine's default recipe, and the overhead of every recipe
+    from pushpose.studies.convergence import figure5_scenario
+
+    probe = figure5_scenario().replace_value("start.s0", 0.05)
+    conv = {e: _convergence(e, recipes[e][0], cache_dir, quick, progress) for e in engines}
+    for row in rows:
+        r = next(x for x in recipes[row["engine"]] if x.name == row["recipe"])
+        row["overhead"] = _overhead(r, probe)
+        row["convergence"] = conv[row["engine"]] if r.role == "default" else None
+
+    versions = {e: get_backend(e).version() for e in engines}
+    doc = {
+        "command": command,
+        "finished": datetime.now(UTC).isoformat(timespec="seconds"),
+        "elapsed_s": time.perf_counter() - started,
+        "quick": quick,
+        "versions": versions,
+        "sweeps": [sc.name for sc in scenarios],
+        "default_samples": opts["default_samples"],
+        "recipe_samples": k_recipe,
+        "skipped": [{"scenario": n, "backend": b, "reason": why} for n, b, why in skipped],
+        "overhead_probe": {"scenario": probe.name, "s0_m": 0.05},
+        "rows": rows,
+    }
+    md = markdown(doc)
+    atomic_write_text(
+        out / "scorecard.json", json.dumps(doc, indent=1, default=_json_default, allow_nan=True)
+    )
+    atomic_write_text(out / "scorecard.md", md)
+    if docs_path is not None:
+        text = docs_path.read_text()
+        head, rest = text.split(MARK_BEGIN, 1)
+        _, tail = rest.split(MARK_END, 1)
+        atomic_write_text(docs_path, f"{head}{MARK_BEGIN}\n{md}\n{MARK_END}{tail}")
+    return doc
+
+
+def _json_default(x: Any) -> Any:
+    if isinstance(x, np.integer | np.floating):
+        return x.item()
+    return str(x)
+
+
+def _f(x: Any, digits: int = 2, unit: str = "") -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "—"
+    if isinstance(x, float) and abs(x) < 10 ** -(digits + 1) and x != 0:
+        return f"{x:.1e}{unit}"
+    return f"{x:.{digits}f}{unit}" if isinstance(x, float) else f"{x}{unit}"
+
+
+def markdown(doc: Mapping[str, Any]) -> str:
+    """The scorecard as Markdown: the summary table, then max |Δu| per sweep."""
+    rows = doc["rows"]
+    lines = [
+        f"Scorecard made by `{doc['command'] or 'pushpose scorecard'}` ({doc['finished']}"
+        + (", quick" if doc["quick"] else "")
+        + f"; {', '.join(f'{k} {v}' for k, v in doc['versions'].items())}).",
+        "",
+        "Errors against the analytic backend over the non-sensitive samples of the sweeps "
+        f"({', '.join(doc['sweeps'])}): the default recipe on "
+        + (
+            "every sample"
+            if doc["default_samples"] is None
+            else f"{doc['default_samples']} samples per sweep"
+        )
+        + f", the others on {doc['recipe_samples']} evenly spaced samples per sweep. "
+        "Order: error ∝ N^-p (vs analytic) and ∝ dt^q (vs the finest dt), default recipe, "
+        f"Figure 5 samples. Overhead: CPU time of one push ({doc['overhead_probe']['scenario']}, "
+        f"s0 = {doc['overhead_probe']['s0_m']} m) ÷ (steps × CPU time of a raw engine step).",
+        "",
+        "| engine | recipe | settings | worst max \\|Δu\\| | median max \\|Δu\\| | worst \\|Δθ_end\\| "
+        "| worst centroid | failed | p (N) | q (dt) | wall / 1 s push | CPU / 1 s push | overhead |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        a, o, c = r["accuracy"], r["overhead"], r["convergence"] or {}
+        settings = ", ".join(f"{k}={v}" for k, v in r["settings"].items()) or "defaults"
+        over = (
+            _f(o.get("overhead"), 2, "×")
+            if math.isfinite(o.get("overhead", math.nan))
+            else ("— (" + o.get("note", "") + ")")
+        )
+        pos = a["position_end_worst_m"]
+        pos_mm = pos * 1e3 if math.isfinite(pos) else math.nan
+        lines.append(
+            f"| {r['engine']} | {r['recipe']} | {settings} | {_f(a['u_max_worst_deg'], 3, '°')} "
+            f"| {_f(a['u_max_median_deg'], 3, '°')} | {_f(a['theta_end_worst_deg'], 3, '°')} "
+            f"| {_f(pos_mm, 2, ' mm')} "
+            f"| {a['failed']}/{a['pushes']} ({a['failed_non_sensitive']} non-sens.) "
+            f"| {_f(c.get('order_N'), 2)} | {_f(c.get('order_dt'), 2)} | {_f(a['wall_per_push_s'], 2, ' s')} "
+            f"| {_f(o.get('cpu_per_push_s', math.nan), 2, ' s')} | {over} |"
+        )
+    sweeps = doc["sweeps"]
+    lines += [
+        "",
+        "Worst / median max |Δu| (deg) over the non-sensitive samples, per sweep "
+        "(failed pushes in brackets):",
+        "",
+        "| engine | recipe | " + " | ".join(sweeps) + " |",
+        "|---|---|" + "---|" * len(sweeps),
+    ]
+    for r in rows:
+        cells = []
+        for s in sweeps:
+            v = r["accuracy"]["sweeps"].get(s)
+            if v is None:
+                cells.append("not modelled")
+                continue
+            fail = f" [{v['failed']}]" if v["failed"] else ""
+            cells.append(f"{_f(v['u_max_worst_deg'], 3)} / {_f(v['u_max_median_deg'], 3)}{fail}")
+        lines.append(f"| {r['engine']} | {r['recipe']} | " + " | ".join(cells) + " |")
+    if doc["skipped"]:
+        lines += [
+            "",
+            "Not modelled: "
+            + "; ".join(f"{s['backend']} on {s['scenario']} ({s['reason']})" for s in doc["skipped"])
+            + ".",
+        ]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,181 @@
+"""Tests of the Drake backend against independent formulations and statics.
+
+Oracles:
+* the analytic backend (Jia & Erdmann's model, an independent formulation of the same
+  uniform-pressure Coulomb push) on the Figure 5 triangle, the shifted-pressure and the
+  finger-friction variants;
+* statics: after settling, every foot carries its own weight m w_i g and the hydroelastic
+  plate's pressure is uniform and carries m g;
+* Coulomb's law at the finger: |f_t| <= mu_c f_n on every row, and the kinematic finger
+  follows the prescribed motion;
+* the naive recipe (spheres welded to a free body) is run too, to show the error it is kept for.
+
+Tolerances are the measured errors with a margin of about two to three (measured with the
+default 36 Gauss feet, lagged, dt = 1 ms; see each test).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pydrake", reason="drake is not installed (pip install pushpose[drake])")
+
+import pushpose
+from pushpose.conformance import check_backend
+from pushpose.errors import BackendUnavailable, ScenarioError
+from pushpose.registry import get_backend
+from pushpose.studies.compare import agreement
+
+ROOT = Path(__file__).resolve().parents[1]
+SCEN = ROOT / "scenarios"
+
+
+def scenario(name: str, s0: float) -> pushpose.Scenario:
+    return pushpose.load_scenario(SCEN / f"{name}.toml").replace_value("start.s0", s0)
+
+
+def errors(sc: pushpose.Scenario, **settings):
+    ref = pushpose.simulate(sc, "analytic").to_dataframe()
+    traj = pushpose.make_backend("drake", **settings).run(sc)
+    return agreement(ref, traj.to_dataframe()), traj
+
+
+def test_registered_lazily_with_the_install_hint(monkeypatch):
+    from pushpose import registry
+
+    assert registry._BUILTIN["drake"] == (
+        "pushpose.engines.drake.backend:DrakeSimulator",
+        "pip install pushpose[drake]",
+    )
+    # without pydrake the backend is listed unavailable with the hint, and nothing else breaks
+    monkeypatch.setitem(sys.modules, "pydrake", None)
+    for mod in [m for m in sys.modules if m.startswith("pushpose.engines.drake.")]:
+        monkeypatch.delitem(sys.modules, mod)
+    monkeypatch.setattr(registry, "_CACHE", {})
+    with pytest.raises(BackendUnavailable, match=r"pip install pushpose\[drake\]"):
+        get_backend("drake")
+    info = {b.name: b for b in registry.list_backends()}
+    assert not info["drake"].available and "pushpose[drake]" in info["drake"].error
+    assert info["analytic"].available
+
+
+def test_conformance():
+    report = check_backend("drake")
+    assert report.passed
+
+
+def test_bad_setting_names_the_key():
+    sc = scenario("figure5-triangle", 0.05)
+    with pytest.raises(ScenarioError, match="contact_approximation"):
+        pushpose.make_backend("drake", contact_approximation="pgs").run(sc)
+
+
+def test_triangle_agrees_with_the_analytic_model_and_tracks_the_finger():
+    # measured 0.021 deg (u and theta), 0.02 mm, finger tracking 3e-12 m
+    err, traj = errors(scenario("figure5-triangle", 0.05))
+    assert err["u_max_deg"] < 0.06
+    assert err["theta_end_deg"] < 0.06
+    assert err["position_end_m"] < 1e-4
+    assert traj.meta["tracking_error_max_m"] < 1e-9
+    assert traj.meta["support_points"] == 36
+
+
+def test_naive_spheres_are_far_off_where_the_feet_are_not():
+    # s0 = 0.20: feet 0.155 deg, welded spheres on a free body 4.9 deg (the push at wall
+    # height tilts the body and loads the leading spheres)
+    sc = scenario("figure5-triangle", 0.20)
+    feet, _ = errors(sc)
+    naive, _ = errors(sc, support="spheres")
+    assert feet["u_max_deg"] < 0.35
+    assert naive["u_max_deg"] > 2.0
+
+
+def _settled(sc, **settings):
+    from pushpose.engines.drake.backend import _Stepper, model_for, set_pose, settle
+    from pushpose.geometry import initial_pose, make_finger
+
+    cls = get_backend("drake")
+    full = cls(**settings).settings_for(sc)
+    pm, obj = model_for(sc, full)
+    st = _Stepper(pm)
+    x = st.qv()
+    finger = make_finger(sc.finger)
+    pose = np.array(initial_pose(finger, obj, sc.start.s0, math.radians(sc.start.u0)))
+    set_pose(pm, x, tuple(pose + [0.0, 1e-3, 0.0]))  # clear of the finger
+    if pm.z_q >= 0:
+        from pushpose.engines.drake.backend import min_depth
+
+        x[pm.z_q] = -min_depth(pm, sc, full)
+    st.set_qv(x)
+    settle(st, 0.1, float(full["dt"]))
+    st.evaluate()
+    return pm, st
+
+
+def test_each_foot_carries_its_own_weight():
+    sc = scenario("figure5-triangle", 0.05)
+    pm, st = _settled(sc)
+    res = st.contact_results()
+    insp = pm.plant.get_geometry_query_input_port().Eval(st.pctx).inspector()
+    loads = {}
+    for k in range(res.num_point_pair_contacts()):
+        info = res.point_pair_contact_info(k)
+        pair = info.point_pair()
+        names = insp.GetName(pair.id_A) + insp.GetName(pair.id_B)
+        if "foot" in names:
+            loads[names] = abs(float(info.contact_force()[2]))
+    mg = sc.object.mass * sc.plane.g
+    weights = np.sort(pm.weights * mg)
+    got = np.sort(np.array(list(loads.values())))
+    assert len(got) == pm.n_support
+    # statics: each foot's load is its weight (measured to 1.6e-7 relative after 0.1 s)
+    np.testing.assert_allclose(got, weights, rtol=1e-5)
+
+
+def test_hydroelastic_pressure_is_uniform_and_carries_the_weight():
+    # the reason a non-uniform support pressure is not offered with 'hydroelastic': a flat
+    # rigid face pressed evenly into Drake's compliant half-space feels p = E depth / h,
+    # the same everywhere (measured: max/min pressure 1 + 1e-12, total m g to 1e-6)
+    sc = scenario("figure5-triangle", 0.05)
+    pm, st = _settled(sc, support="hydroelastic", support_points=256)
+    res = st.contact_results()
+    assert res.num_hydroelastic_contacts() == 1
+    info = res.hydroelastic_contact_info(0)
+    fz = abs(float(info.F_Ac_W().translational()[2]))
+    np.testing.assert_allclose(fz, sc.object.mass * sc.plane.g, rtol=1e-9)
+    surf = info.contact_surface()
+    field, mesh = (
+        (surf.tri_e_MN(), surf.tri_mesh_W()) if surf.is_triangle() else (surf.poly_e_MN(), surf.poly_mesh_W())
+    )
+    flat = [f for f in range(mesh.num_faces()) if abs(mesh.face_normal(f)[2]) > 0.999]
+    # the base's 243 triangles, each one face (plus slivers of the plate's sides)
+    assert len(flat) == pm.n_support
+    p = np.array([field.EvaluateCartesian(f, mesh.element_centroid(f)) for f in flat])
+    assert p.min() > 0
+    assert p.max() / p.min() < 1.0 + 1e-9
+    with pytest.raises(ScenarioError, match="plane.pressure"):
+        pushpose.make_backend("drake", support="hydroelastic").run(
+            scenario("figure5-triangle-shifted-pressure", 0.05)
+        )
+
+
+def test_shifted_pressure_agrees():
+    # linear density 1 + 8 x: measured 0.021 deg
+    err, _ = errors(scenario("figure5-triangle-shifted-pressure", 0.05))
+    assert err["u_max_deg"] < 0.06
+
+
+def test_finger_friction_obeys_coulomb_and_agrees():
+    # mu_c = 0.213: measured 0.145 deg against the analytic model
+    sc = scenario("figure5-triangle-finger-friction", 0.05)
+    err, traj = errors(sc)
+    assert err["u_max_deg"] < 0.35
+    ft, fn = traj.extra["tangential_force"], traj.normal_force
+    assert np.all(np.abs(ft) <= 0.213 * fn * (1 + 1e-6) + 1e-9)
+    modes = set(traj.extra["finger_contact"]) - {""}
+    assert modes <= {"stick", "slide"} and modes
