@@ -478,7 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output folder (scorecard.json, scorecard.md)")
     p.add_argument("--engine", action="append", dest="engines", help="engine to score (repeat; default: all)")
-    p.add_argument("--quick", action="store_true", help="one sweep, two samples, short convergence (CI)")
+    p.add_argument("--quick", action="store_true", help="one sweep, three samples, short convergence (CI)")
     p.add_argument("--cache", default=None, help="where pushes are kept and reused (default: OUT/runs)")
     p.add_argument("--docs", default=None, help="Markdown file whose scorecard block to replace")
     p.add_argument(

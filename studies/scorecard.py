@@ -399,8 +399,8 @@ def _convergence(
 #: ``run_scorecard`` options of ``--quick`` (a CI smoke run) and of the full run.
 QUICK: dict[str, Any] = {
     "sweeps": ("figure5-triangle",),
-    "default_samples": 2,
-    "recipe_samples": 2,
+    "default_samples": 3,
+    "recipe_samples": 3,
     "convergence": {"samples": (0.05,), "n_count": 2, "dt_values": (2.5e-3, 1e-3)},
 }
 FULL: dict[str, Any] = {

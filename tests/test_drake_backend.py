@@ -106,7 +106,7 @@ def _settled(sc, **settings):
     x = st.qv()
     finger = make_finger(sc.finger)
     pose = np.array(initial_pose(finger, obj, sc.start.s0, math.radians(sc.start.u0)))
-    set_pose(pm, x, tuple(pose + [0.0, 1e-3, 0.0]))  # clear of the finger
+    set_pose(pm, x, tuple(pose + np.array([0.0, 1e-3, 0.0])))  # clear of the finger
     if pm.z_q >= 0:
         from pushpose.engines.drake.backend import min_depth
 
@@ -158,7 +158,7 @@ def test_hydroelastic_pressure_is_uniform_and_carries_the_weight():
     p = np.array([field.EvaluateCartesian(f, mesh.element_centroid(f)) for f in flat])
     assert p.min() > 0
     assert p.max() / p.min() < 1.0 + 1e-9
-    with pytest.raises(ScenarioError, match="plane.pressure"):
+    with pytest.raises(ScenarioError, match=r"plane\.pressure"):
         pushpose.make_backend("drake", support="hydroelastic").run(
             scenario("figure5-triangle-shifted-pressure", 0.05)
         )

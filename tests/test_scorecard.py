@@ -1,0 +1,97 @@
+"""``pushpose scorecard --quick`` on pymunk (the fastest engine), and its input checks.
+
+Oracles: the accuracy figures are those of ``pushpose run`` on the same pushes (the metrics
+are recomputed from the cached runs and compared); the docs block is replaced between its
+markers and nothing else in the file changes; the convergence order is the slope of the
+logged curve it is computed from.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pushpose.cli import main
+from pushpose.errors import ScenarioError
+from pushpose.studies import scorecard as sc_mod
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("scorecard")
+    docs = out / "backends.md"
+    docs.write_text(f"# Backends\n\nbefore\n\n{sc_mod.MARK_BEGIN}\nold table\n{sc_mod.MARK_END}\n\nafter\n")
+    code = main(
+        [
+            "scorecard",
+            "--out",
+            str(out),
+            "--engine",
+            "pymunk",
+            "--quick",
+            "--workers",
+            "1",
+            "--docs",
+            str(docs),
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    return out, docs, json.loads((out / "scorecard.json").read_text())
+
+
+def test_rows_per_recipe_with_every_column(quick):
+    _, _, doc = quick
+    recipes = [(r["engine"], r["recipe"], r["role"]) for r in doc["rows"]]
+    assert recipes == [
+        ("pymunk", "default", "default"),
+        ("pymunk", "best", "best"),
+        ("pymunk", "naive", "naive"),
+    ]
+    for r in doc["rows"]:
+        a = r["accuracy"]
+        assert a["pushes"] == 3 and a["failed"] == 0
+        assert math.isfinite(a["u_max_worst_deg"]) and a["u_max_worst_deg"] >= a["u_max_median_deg"]
+        o = r["overhead"]
+        assert o["steps"] > 0 and o["raw_step_s"] > 0
+        assert o["overhead"] == pytest.approx(o["cpu_s"] / (o["steps"] * o["raw_step_s"]))
+    conv = doc["rows"][0]["convergence"]
+    n, e = zip(*sorted((int(k), v) for k, v in conv["n_curve"].items()), strict=True)
+    assert len(n) == 2
+    slope = (math.log(e[1]) - math.log(e[0])) / (math.log(n[1]) - math.log(n[0]))
+    assert conv["order_N"] == pytest.approx(-slope)
+
+
+def test_accuracy_is_the_runner_metrics(quick):
+    out, _, doc = quick
+    from pushpose.scenario import load_scenario
+    from pushpose.studies.scorecard import QUICK, _run, _subsample, bundled_sweeps
+
+    scs = [_subsample(load_scenario(p), QUICK["default_samples"]) for p in bundled_sweeps()]
+    scs = [s for s in scs if s.name in QUICK["sweeps"]]
+    metrics, _ = _run(scs, ["pymunk"], out / "runs" / "defaults", 1, False)
+    ok = metrics[(metrics["backend"] == "pymunk") & ~metrics["sensitive"].astype(bool)]
+    assert doc["rows"][0]["accuracy"]["u_max_worst_deg"] == pytest.approx(float(np.max(ok["u_max_deg"])))
+
+
+def test_markdown_and_docs_block(quick):
+    out, docs, _ = quick
+    md = (out / "scorecard.md").read_text()
+    assert "| pymunk | default |" in md and "| pymunk | naive |" in md
+    text = docs.read_text()
+    assert text.startswith("# Backends\n\nbefore\n\n") and text.endswith("\n\nafter\n")
+    assert "old table" not in text and md.strip() in text
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
+    assert main(["scorecard", "--out", str(tmp_path / "a"), "--engine", "nosuch", "--quick"]) == 2
+    assert "unknown backend 'nosuch'" in capsys.readouterr().err
+    assert main(["scorecard", "--out", str(tmp_path / "b"), "--engine", "analytic", "--quick"]) == 2
+    no_marks = tmp_path / "d.md"
+    no_marks.write_text("# nothing\n")
+    with pytest.raises(ScenarioError, match="scorecard:begin"):
+        sc_mod.run_scorecard(tmp_path / "c", engines=["pymunk"], quick=True, docs=no_marks)
+    assert not (tmp_path / "c" / "scorecard.json").exists()
