@@ -179,3 +179,12 @@ def test_finger_friction_obeys_coulomb_and_agrees():
     assert np.all(np.abs(ft) <= 0.213 * fn * (1 + 1e-6) + 1e-9)
     modes = set(traj.extra["finger_contact"]) - {""}
     assert modes <= {"stick", "slide"} and modes
+
+
+def test_time_step_divides_the_output_interval():
+    # dt = 3 ms does not divide 10 ms rows: the backend steps at 2.5 ms, and still agrees
+    # (measured 0.056 deg at s0 = 0.05)
+    err, traj = errors(scenario("figure5-triangle", 0.05), dt=3e-3)
+    assert traj.meta["dt_min_s"] == pytest.approx(2.5e-3)
+    assert traj.meta["steps"] == 40 + 400
+    assert err["u_max_deg"] < 0.15

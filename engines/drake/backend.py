@@ -62,9 +62,12 @@ def model_for(scenario: Scenario, settings: Mapping[str, Any]) -> tuple[DrakeMod
     """The built push model of ``scenario`` with full ``settings``, and its object shape."""
     obj = make_object(scenario.object, file=scenario.source)
     pressure = scenario_pressure(scenario, obj)
+    # the step: the largest not above dt that divides the output interval
+    out_dt = float(scenario.output_dt)
+    step = out_dt / max(1, math.ceil(out_dt / float(settings["dt"]) - 1e-9))
     pm = build_model(
         obj,
-        settings,
+        {**settings, "dt": step},
         mass=scenario.object.mass,
         plane_mu=scenario.plane.mu,
         g=scenario.plane.g,
@@ -236,7 +239,7 @@ class DrakeSimulator(EngineSimulator):
         st.set_qv(x)
         simulator = Simulator(pm.diagram, st.ctx)
         simulator.Initialize()
-        dt = float(settings["dt"])
+        dt = float(pm.plant.time_step())
         simulator.AdvanceTo(10 * dt)  # warm caches
         start = time.process_time()
         simulator.AdvanceTo((10 + steps) * dt)
@@ -297,7 +300,7 @@ class _PushRun:
         pm, sc, st, settings = self.pm, self.scenario, self.st, self.settings
         nq = st.nq
         fq, fv = pm.finger_q, nq + pm.finger_v
-        dt_req = float(settings["dt"])
+        dt_req = float(pm.plant.time_step())
         u0 = float(self.finger.u_internal(sc.start.u0))
         x = st.qv()
         set_pose(pm, x, initial_pose(self.finger, self.obj, sc.start.s0, u0))
@@ -341,8 +344,8 @@ class _PushRun:
                 h = span / n_sub
             if abs(h - float(pm.plant.time_step())) > 1e-12 * h:
                 raise BackendError(
-                    f"output interval {span:.6g} s is not a whole number of dt = {dt_req:.6g} s steps "
-                    "(Drake's time step is fixed at build time)",
+                    f"output interval {span:.6g} s is not a whole number of steps of {dt_req:.6g} s "
+                    "(Drake's time step is fixed at build time; the last interval is shorter)",
                     kind="numerical",
                     t=t_a,
                 )

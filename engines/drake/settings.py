@@ -23,7 +23,11 @@ PLATE_THICKNESS = 1e-3
 
 SETTINGS: tuple[Setting, ...] = (
     Setting(
-        "dt", 1e-3, "s", "time step (shortened where needed so output times fall on steps)", minimum=1e-6
+        "dt",
+        1e-3,
+        "s",
+        "time step (shortened to divide the output interval; fixed at build time)",
+        minimum=1e-6,
     ),
     Setting(
         "support",
@@ -31,7 +35,7 @@ SETTINGS: tuple[Setting, ...] = (
         "",
         "support recipe: 'feet' (each support sphere on its own vertical prismatic joint, "
         "point contact), 'hydroelastic' (a rigid plate with a finely triangulated base on a "
-        "compliant half-space) or 'spheres' (naive: all spheres welded to the object)",
+        "compliant half-space) or 'spheres' (naive: the spheres welded to one free rigid body)",
         choices=("feet", "hydroelastic", "spheres"),
     ),
     Setting(
