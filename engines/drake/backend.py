@@ -233,6 +233,8 @@ class DrakeSimulator(EngineSimulator):
         u0 = float(finger.u_internal(scenario.start.u0))
         x = st.qv()
         set_pose(pm, x, initial_pose(finger, obj, scenario.start.s0, u0))
+        if pm.z_q >= 0:  # a plate exactly on the compliant floor's surface aborts Drake
+            x[pm.z_q] = -min_depth(pm, scenario, settings)
         x[st.nq + pm.finger_v : st.nq + pm.finger_v + 2] = FingerMotion.from_segments(
             scenario.motion
         ).velocity(np.array([0.5]))[0]
