@@ -28,6 +28,7 @@ _BUILTIN: dict[str, tuple[str, str]] = {
 #: once their extra is installed, and not in the default set of ``pushpose run``.
 _OPTIONAL: dict[str, tuple[str, str]] = {
     "bullet": ("pushpose.engines.bullet:BulletSimulator", "pip install 'pushpose[bullet]'"),
+    "drake": ("pushpose.engines.drake.backend:DrakeSimulator", "pip install 'pushpose[drake]'"),
 }
 _EXTRA: dict[str, tuple[str, str]] = {}
 _CACHE: dict[str, type] = {}

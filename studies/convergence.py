@@ -112,6 +112,11 @@ RECIPES: dict[str, tuple[tuple[Recipe, bool], ...]] = {
         (Recipe("bullet", "feet_z", False, (9, 36, 81)), True),
         (Recipe("bullet", "box", False, ()), False),
     ),
+    "drake": (
+        (Recipe("drake", "feet", True, (12, 36, 81, 144)), True),
+        (Recipe("drake", "spheres", False, (12, 36, 81)), True),
+        (Recipe("drake", "hydroelastic", False, (64, 256, 1024)), False),
+    ),
 }
 
 

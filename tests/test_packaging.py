@@ -41,6 +41,7 @@ def test_the_wheel_ships_the_packages_and_the_bundled_scenarios(tmp_path):
         "pushpose/engines/bullet/model.py",
         "pushpose/reports/__init__.py",
         "pushpose/studies/runner.py",
+        "pushpose/engines/drake/backend.py",
         "pushpose/example_scenario.toml",
     ):
         assert module in names
