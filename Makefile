@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/pushpose run scenarios/figure5-triangle.toml --out reports/figure5
+	$(BIN)/pushpose run scenarios/figure5-triangle.toml --backend pymunk --backend mujoco --backend bullet --backend drake --out reports/figure5
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
