@@ -8,9 +8,14 @@ on a valid scenario.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import json
+import math
 import os
+import re
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,33 +32,137 @@ class _Parser(argparse.ArgumentParser):
         raise ScenarioError(message, key=self.prog)
 
 
-def _check_writable_file(path: Path) -> None:
+def _number(text: str, *, kind: type = float, minimum: float | None = None, strict: bool = False):
+    """argparse ``type``: a finite number of ``kind``, >= ``minimum`` (> with ``strict``)."""
+    try:
+        value = kind(text)
+    except ValueError:
+        what = "a whole number" if kind is int else "a number"
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    if minimum is not None and (value <= minimum if strict else value < minimum):
+        raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {minimum:g}, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    return _number(text, kind=int, minimum=1)
+
+
+def _nonnegative_int(text: str) -> int:
+    return _number(text, kind=int, minimum=0)
+
+
+def _positive_float(text: str) -> float:
+    return _number(text, minimum=0.0, strict=True)
+
+
+def _nonnegative_float(text: str) -> float:
+    return _number(text, minimum=0.0)
+
+
+#: Options whose value may start with '-' (a negative number, or T:U with a negative T):
+#: argparse would take such a value for an option; they are joined as ``--opt=value``.
+_NEGATIVE_VALUE_OPTIONS = ("--contact", "--sigma", "--tolerance", "--drift", "--seed")
+_NEGATIVE_VALUE = re.compile(r"^-[0-9.]")
+
+
+def _join_negative_values(argv: Sequence[str]) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _NEGATIVE_VALUE_OPTIONS and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def _check_writable_file(path: Path, key: str = "--out") -> None:
+    """Refuse an output file that is a folder, or whose folder is missing or not writable
+    (probed by creating and removing a temporary file there)."""
+    if path.is_dir():
+        raise ScenarioError("is a folder: give a file name", file=str(path), key=key)
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
-        raise ScenarioError("output folder does not exist", file=str(path), key="--out")
-    if not os.access(parent, os.W_OK):
-        raise ScenarioError("output folder is not writable", file=str(path), key="--out")
+        raise ScenarioError("output folder does not exist", file=str(path), key=key)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=parent)
+    except OSError as exc:
+        raise ScenarioError(
+            f"output folder is not writable ({exc.strerror or exc})", file=str(path), key=key
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def _check_scheduler(address: str, timeout_s: float = 3.0) -> None:
+    """Fail fast (ScenarioError naming --scheduler) when nothing listens at a Dask scheduler
+    address ``[tcp://]HOST:PORT``; Dask itself would retry for 30 s before failing."""
+    import socket
+
+    text = address.split("://", 1)[1] if "://" in address else address
+    host, sep, port = text.rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit():
+        raise ScenarioError(f"{address!r} is not a scheduler address [tcp://]HOST:PORT", key="--scheduler")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except (OSError, OverflowError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        raise ScenarioError(
+            f"no Dask scheduler reachable at {address} ({reason})", key="--scheduler"
+        ) from None
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from pushpose.registry import make_backend
     from pushpose.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
     out = Path(args.out)
     _check_writable_file(out)
+    scenario = load_scenario(args.scenario)
+    if scenario.sweep is not None and not args.quiet:
+        print(
+            f"{scenario.name}: simulate runs the file's own values and ignores its [sweep] of "
+            f"{scenario.sweep.parameter} ({scenario.n_samples} samples; `pushpose run` runs them)",
+            file=sys.stderr,
+        )
+    t0 = time.perf_counter()
     backend = make_backend(args.backend)
+    _start_up(backend, scenario)
+    startup = time.perf_counter() - t0
     traj = backend.run(scenario)
-    traj.to_csv(out)
+    try:
+        traj.to_csv(out)
+    except OSError as exc:
+        raise ScenarioError(f"cannot write: {exc.strerror or exc}", file=str(out), key="--out") from None
     if not args.quiet:
         lost = [e for e in traj.events if e.kind in ("contact_lost", "recontact", "off_finger_end")]
         note = f", {lost[0].kind} at t = {lost[0].t:.4g} s" if lost else ""
         print(
-            f"{scenario.name}: {len(traj)} rows on '{args.backend}' in "
-            f"{traj.meta['wall_time_s'] * 1e3:.1f} ms{note} -> {out}",
+            f"{scenario.name}: {len(traj)} rows on '{args.backend}', "
+            f"push {traj.meta['wall_time_s'] * 1e3:.1f} ms (start-up before it {startup:.2f} s: "
+            f"imports, compiled-model load){note} -> {out}",
             file=sys.stderr,
         )
     return 0
+
+
+def _start_up(backend, scenario) -> None:
+    """Run a two-row push of ``scenario`` so imports, numba's cache load and first-call costs
+    are paid before the timed push (the push time then is the push's own). Any failure is
+    left to the real push to report."""
+    from pushpose.scenario import MotionSegment
+
+    seg = scenario.motion[0]
+    short = MotionSegment(duration=min(seg.duration, 2 * scenario.output_dt), acceleration=seg.acceleration)
+    with contextlib.suppress(Exception):  # the real push reports it (a start-up push is no result)
+        backend.run(dataclasses.replace(scenario, motion=(short,), sweep=None))
 
 
 def _cmd_backends(args: argparse.Namespace) -> int:
@@ -114,11 +223,17 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     )
     from pushpose.studies.runner import run_scenarios
 
+    if args.update_baseline and not args.baseline:
+        raise ScenarioError("--update-baseline needs --baseline FILE", key="--baseline")
+    if args.junit:
+        _check_writable_file(Path(args.junit), key="--junit")
+    if args.update_baseline:
+        _check_writable_file(Path(args.baseline), key="--baseline")
     # run folders and metrics.csv files are read; scenario files are run
     is_metrics = [Path(t).is_dir() or t.endswith(".csv") for t in args.targets]
     files = [t for t, m in zip(args.targets, is_metrics, strict=True) if not m]
     dirs = [Path(t) for t, m in zip(args.targets, is_metrics, strict=True) if m]
-    tables = [load_metrics(d) for d in dirs]
+    tables = [_checked_metrics(load_metrics(d), d) for d in dirs]
     if files:
         if args.out:
             res = run_scenarios(files, args.backends, args.out, progress=not args.quiet)
@@ -140,8 +255,6 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     if args.junit:
         write_junit(Path(args.junit), metrics, failures)
     if args.update_baseline:
-        if not args.baseline:
-            raise ScenarioError("--update-baseline needs --baseline FILE", key="--baseline")
         from pushpose.atomic import atomic_write_text
 
         atomic_write_text(
@@ -151,6 +264,25 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     n_bad = len({(f.scenario, f.sample, f.backend) for f in failures})
     print(f"gate: {max(gated - n_bad, 0)} passed, {n_bad} failed, {skipped} skipped")
     return 1 if failures else 0
+
+
+def _checked_metrics(table, path: Path):
+    """A metrics table read from ``path``, refused (naming it) when a column the gate reads is missing."""
+    from pushpose.studies.regress import GATED
+
+    need = {
+        "scenario",
+        "sample",
+        "backend",
+        "sensitive",
+        "status",
+        *GATED,
+        *(f"tolerance_{m}" for m in GATED),
+    }
+    missing = sorted(need - set(table.columns))
+    if missing:
+        raise ScenarioError(f"not a metrics table: missing column(s) {', '.join(missing)}", file=str(path))
+    return table
 
 
 def _parse_contact(text: str) -> tuple[float, float]:
@@ -186,6 +318,7 @@ def _cmd_sense(args: argparse.Namespace) -> int:
 
 
 def _cmd_table1(args: argparse.Namespace) -> int:
+    from pushpose.analytic.generators import ROWS
     from pushpose.studies.table1 import run_table1
 
     counts = None
@@ -195,7 +328,14 @@ def _cmd_table1(args: argparse.Namespace) -> int:
             row, _, n = item.partition("=")
             if not n.isdigit() or int(n) < 1:
                 raise ScenarioError(f"{item!r} is not ROW=N with N >= 1", key="--tests")
+            if row not in ROWS:
+                raise ScenarioError(f"unknown Table 1 row {row!r} (known: {', '.join(ROWS)})", key="--tests")
             counts[row] = int(n)
+    if args.scheduler:
+        _check_scheduler(args.scheduler)
+    if not args.quiet:
+        where = f"the Dask scheduler at {args.scheduler}" if args.scheduler else "local Dask workers"
+        print(f"table1: starting {where}", file=sys.stderr)
     t0 = time.perf_counter()
     table = run_table1(
         args.out,
@@ -303,9 +443,22 @@ def _cmd_assumptions(args: argparse.Namespace) -> int:
 
 
 def _cmd_warmup(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    print(
+        "warmup: compiling the analytic model's kernels, or loading them from numba's disk cache",
+        file=sys.stderr,
+        flush=True,
+    )
     from pushpose.analytic.warmup import warmup
 
-    print(f"analytic model compiled or loaded from the cache in {warmup():.1f} s", file=sys.stderr)
+    def report(what: str) -> None:
+        print(f"  {time.perf_counter() - t0:6.1f} s  {what}", file=sys.stderr, flush=True)
+
+    warmup(report)
+    print(
+        f"analytic model compiled or loaded from the cache in {time.perf_counter() - t0:.1f} s",
+        file=sys.stderr,
+    )
     return 0
 
 
@@ -339,7 +492,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--force", action="store_true", help="recompute samples finished by an earlier run")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    p.add_argument(
+        "--workers", type=_positive_int, default=None, help="worker processes (default: one per core)"
+    )
     p.add_argument("--no-report", action="store_true", help="write the tables only, not index.html")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_run)
@@ -353,7 +508,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--junit", default=None, help="write JUnit XML here")
     p.add_argument("--baseline", default=None, help="baseline JSON to compare the metrics with")
     p.add_argument("--update-baseline", action="store_true", help="record the metrics as the new baseline")
-    p.add_argument("--drift", type=float, default=0.5, help="allowed fractional growth over the baseline")
+    p.add_argument(
+        "--drift", type=_nonnegative_float, default=0.5, help="allowed fractional growth over the baseline"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_regress)
 
@@ -368,7 +525,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--tolerance",
-        type=float,
+        type=_positive_float,
         default=None,
         help="noise tolerance on u (deg, or m; default 0.05 deg / 0.1 mm)",
     )
@@ -378,7 +535,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("table1", help="rerun the paper's Table 1 (sensing simulations) through Dask")
     p.add_argument("--out", default="reports/table1", help="output folder (default: reports/table1)")
-    p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    p.add_argument("--seed", type=_nonnegative_int, default=0, help="base seed (default 0)")
     p.add_argument(
         "--tests",
         action="append",
@@ -386,7 +543,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="run N tests of ROW instead of the paper's count (repeat; only the rows named)",
     )
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler to join")
-    p.add_argument("--workers", type=int, default=None, help="local Dask workers (default: one per core)")
+    p.add_argument(
+        "--workers", type=_positive_int, default=None, help="local Dask workers (default: one per core)"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_table1)
 
@@ -410,14 +569,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--sigma",
         action="append",
         dest="sigmas",
-        type=float,
+        type=_nonnegative_float,
         metavar="DEG",
         help="sensor noise sigma in deg (repeat; default 0, 0.5, 1)",
     )
-    p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
+    p.add_argument(
+        "--samples", type=_positive_int, default=None, help="s0 samples per scenario (default: all)"
+    )
     p.add_argument("--quick", action="store_true", help="8 samples per scenario unless --samples is given")
-    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default 2)")
+    p.add_argument("--seed", type=_nonnegative_int, default=0, help="noise seed (default 0)")
+    p.add_argument("--workers", type=_positive_int, default=None, help="worker processes (default 2)")
     p.add_argument("--no-feasible", action="store_true", help="skip the feasible poses of s0 = 11 cm")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_experiment)
@@ -445,9 +606,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", default="reports/assumptions", help="output folder")
     p.add_argument("--scenario", default=None, help="scenario (default: the bundled Figure 5 triangle)")
-    p.add_argument("--samples", type=int, default=30, help="initial contacts around the boundary")
+    p.add_argument("--samples", type=_positive_int, default=30, help="initial contacts around the boundary")
     p.add_argument(
-        "--sigma", action="append", type=float, help="sensor noise, deg (repeat; default 0 and 0.5)"
+        "--sigma",
+        action="append",
+        type=_nonnegative_float,
+        help="sensor noise, deg (repeat; default 0 and 0.5)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_assumptions)
@@ -462,9 +626,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``pushpose`` console command; returns the exit status."""
+    from pushpose import progress
+
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+        progress.set_enabled(not getattr(args, "quiet", False))
         return int(args.func(args))
     except ScenarioError as exc:
         print(f"pushpose: error: {exc}", file=sys.stderr)
@@ -475,6 +642,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BackendError as exc:
         where = f" at t = {exc.t:.4g} s" if exc.t is not None else ""
         print(f"pushpose: backend failed ({exc.kind}){where}: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:  # a file the command needed (not a scenario's key) could not be used
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"pushpose: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except ArithmeticError as exc:  # floating-point overflow, division by zero: a numerical failure
+        print(f"pushpose: numerical failure ({type(exc).__name__}): {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("pushpose: interrupted", file=sys.stderr)

@@ -16,7 +16,7 @@ import dataclasses
 import math
 import re
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,6 +24,7 @@ from typing import Any
 from pushpose.errors import ScenarioError
 
 __all__ = [
+    "MAX_SWEEP_SAMPLES",
     "ContactSpec",
     "FingerSpec",
     "MotionSegment",
@@ -33,12 +34,18 @@ __all__ = [
     "Scenario",
     "StartSpec",
     "Sweep",
+    "SweepValues",
     "load_scenario",
     "parse_scenario",
 ]
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 TOLERANCE_KEYS = ("u_max_deg", "theta_end_deg", "position_end_m")
+
+#: The most samples one ``[sweep]`` may have; a larger one is refused (exit 2). Every sample
+#: is one push per backend, each a few ms (analytic) to a second (MuJoCo), plus a few files:
+#: 10 000 samples is already hours of engine time on two cores.
+MAX_SWEEP_SAMPLES = 10_000
 
 
 @dataclass(frozen=True)
@@ -110,12 +117,86 @@ class MotionSegment:
     acceleration: tuple[float, float]
 
 
+class SweepValues(Sequence[float]):
+    """The values of a sweep, immutable: an explicit list, or ``num`` evenly spaced values from
+    ``start`` to ``stop`` (included) computed on demand, never stored.
+
+    A sample's scenario keeps its sweep, so this object is shared, never copied (``copy`` and
+    ``deepcopy`` return it) and its ``repr`` is short: hashing a sample stays O(1) in the
+    sweep's size.
+    """
+
+    __slots__ = ("_explicit", "_num", "_start", "_step")
+
+    def __init__(
+        self,
+        explicit: Sequence[float] | None = None,
+        *,
+        start: float = 0.0,
+        stop: float = 0.0,
+        num: int = 0,
+    ):
+        self._explicit = tuple(float(v) for v in explicit) if explicit is not None else None
+        self._start = float(start)
+        self._num = len(self._explicit) if self._explicit is not None else int(num)
+        self._step = (float(stop) - self._start) / (self._num - 1) if self._num > 1 else 0.0
+
+    def __len__(self) -> int:
+        return self._num
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return tuple(self[j] for j in range(*i.indices(self._num)))
+        if i < 0:
+            i += self._num
+        if not 0 <= i < self._num:
+            raise IndexError("sweep value index out of range")
+        if self._explicit is not None:
+            return self._explicit[i]
+        return float(self._start + i * self._step)
+
+    def __iter__(self) -> Iterator[float]:
+        return (self[i] for i in range(self._num))
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, SweepValues):
+            return self._key() == other._key()
+        if isinstance(other, tuple | list):
+            return tuple(self) == tuple(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def _key(self) -> tuple:
+        if self._explicit is not None:
+            return ("values", self._explicit)
+        return ("linspace", self._start, self._step, self._num)
+
+    def __repr__(self) -> str:
+        if self._explicit is not None and self._num <= 8:
+            return f"SweepValues({list(self._explicit)!r})"
+        if self._explicit is not None:
+            import hashlib
+
+            digest = hashlib.sha256(repr(self._explicit).encode()).hexdigest()[:16]
+            return f"SweepValues(<{self._num} values, sha256 {digest}>)"
+        return f"SweepValues(start={self._start!r}, step={self._step!r}, num={self._num})"
+
+    def __copy__(self) -> SweepValues:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> SweepValues:
+        return self
+
+
 @dataclass(frozen=True)
 class Sweep:
-    """One scenario field (``parameter``, a dotted key) varied over ``values``."""
+    """One scenario field (``parameter``, a dotted key) varied over ``values`` (a lazy
+    :class:`SweepValues`, or any sequence of numbers)."""
 
     parameter: str
-    values: tuple[float, ...]
+    values: Sequence[float]
 
 
 @dataclass(frozen=True)
@@ -153,11 +234,19 @@ class Scenario:
             raise ScenarioError(f"unknown field '{dotted_key}'", file=self.source, key="sweep.parameter")
         return dataclasses.replace(self, **{table: dataclasses.replace(sub, **{key: value})})
 
-    def samples(self) -> list[tuple[float | None, Scenario]]:
-        """The sweep's samples as ``(value, scenario)``; one ``(None, self)`` without a sweep."""
+    @property
+    def n_samples(self) -> int:
+        """How many samples :meth:`samples` yields (1 without a sweep)."""
+        return 1 if self.sweep is None else len(self.sweep.values)
+
+    def samples(self) -> Iterator[tuple[float | None, Scenario]]:
+        """The sweep's samples as ``(value, scenario)``, generated one at a time; one
+        ``(None, self)`` without a sweep."""
         if self.sweep is None:
-            return [(None, self)]
-        return [(v, self.replace_value(self.sweep.parameter, v)) for v in self.sweep.values]
+            yield (None, self)
+            return
+        for v in self.sweep.values:
+            yield (v, self.replace_value(self.sweep.parameter, v))
 
 
 # ---------------------------------------------------------------------------------------
@@ -356,18 +445,18 @@ def _parse_sweep(r: _Reader, data: dict[str, Any]) -> Sweep:
         raw = data["values"]
         if not isinstance(raw, list) or not raw:
             raise r.fail("sweep.values", "must be a non-empty list of numbers")
-        values = tuple(r.as_number(v, f"sweep.values[{i}]") for i, v in enumerate(raw))
+        if len(raw) > MAX_SWEEP_SAMPLES:
+            raise r.fail("sweep.values", f"{len(raw)} values: at most {MAX_SWEEP_SAMPLES} samples per sweep")
+        values = SweepValues([r.as_number(v, f"sweep.values[{i}]") for i, v in enumerate(raw)])
     else:
         start = r.number(data, "sweep", "start", required=True)
         stop = r.number(data, "sweep", "stop", required=True)
         num = data.get("num")
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise r.fail("sweep.num", "must be a whole number >= 1")
-        if num == 1:
-            values = (float(start),)
-        else:
-            step = (stop - start) / (num - 1)
-            values = tuple(float(start + i * step) for i in range(num))
+        if num > MAX_SWEEP_SAMPLES:
+            raise r.fail("sweep.num", f"{num} samples: at most {MAX_SWEEP_SAMPLES} per sweep")
+        values = SweepValues(start=float(start), stop=float(stop), num=num)
     return Sweep(parameter=param, values=values)
 
 
@@ -397,6 +486,32 @@ def _parse_tolerance(r: _Reader, data: dict[str, Any]) -> dict[str, Any]:
                 "or a [tolerance.BACKEND] table)",
             )
     return out
+
+
+def _check_backend_tables(
+    r: _Reader, backends: Mapping[str, Mapping[str, Any]], tolerance: Mapping[str, Any]
+) -> None:
+    """Refuse a ``[backends.NAME]`` or ``[tolerance.NAME]`` table naming no known backend, and
+    any setting a known backend does not declare (checked against the registry's settings
+    declarations, whichever backend will run). A backend that is known but cannot be
+    imported here cannot run either; its settings are left unchecked."""
+    from pushpose.errors import BackendUnavailable
+    from pushpose.registry import backend_names, get_backend
+
+    tables = [(f"backends.{b}", b) for b in backends]
+    tables += [(f"tolerance.{b}", b) for b, v in tolerance.items() if isinstance(v, dict)]
+    if not tables:
+        return
+    known = backend_names()
+    for where, name in tables:
+        if name not in known:
+            raise r.fail(where, f"unknown backend '{name}' (known: {', '.join(known)})")
+    for name, settings in backends.items():
+        try:
+            cls = get_backend(name)
+        except BackendUnavailable:
+            continue
+        cls.resolve_settings(settings, where=f"backends.{name}", file=r.file)
 
 
 def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Scenario:
@@ -466,6 +581,7 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
         if not isinstance(settings, dict):
             raise r.fail(f"backends.{bname}", "must be a table of settings")
         backends[bname] = dict(settings)
+    _check_backend_tables(r, backends, tolerance)
 
     scenario = Scenario(
         name=name,
@@ -483,7 +599,11 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
         source=source,
     )
     if sweep is not None:
-        for i, (_, sample) in enumerate(scenario.samples()):
+        from pushpose.progress import progress
+
+        where = f"checking {Path(source).name if source else name}"
+        samples = progress(scenario.samples(), total=scenario.n_samples, desc=where, unit="sample")
+        for i, (_, sample) in enumerate(samples):
             validate_geometry(sample, key_hint=f"sweep.values[{i}]")
             validate_pressure(sample)
     else:
