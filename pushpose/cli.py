@@ -18,6 +18,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
+from concurrent.futures import BrokenExecutor
 from pathlib import Path
 
 from pushpose.errors import BackendError, BackendUnavailable, ScenarioError
@@ -126,12 +127,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Path(args.out)
     _check_writable_file(out)
     scenario = load_scenario(args.scenario)
-    if scenario.sweep is not None and not args.quiet:
-        print(
-            f"{scenario.name}: simulate runs the file's own values and ignores its [sweep] of "
-            f"{scenario.sweep.parameter} ({scenario.n_samples} samples; `pushpose run` runs them)",
-            file=sys.stderr,
-        )
     t0 = time.perf_counter()
     backend = make_backend(args.backend)
     _start_up(backend, scenario)
@@ -142,6 +137,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise ScenarioError(f"cannot write: {exc.strerror or exc}", file=str(out), key="--out") from None
     if not args.quiet:
+        if scenario.sweep is not None:
+            print(
+                f"{scenario.name}: simulate ran the file's own values and ignored its [sweep] of "
+                f"{scenario.sweep.parameter} ({scenario.n_samples} samples; `pushpose run` runs them)",
+                file=sys.stderr,
+            )
         lost = [e for e in traj.events if e.kind in ("contact_lost", "recontact", "off_finger_end")]
         note = f", {lost[0].kind} at t = {lost[0].t:.4g} s" if lost else ""
         print(
@@ -236,11 +237,13 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     tables = [_checked_metrics(load_metrics(d), d) for d in dirs]
     if files:
         if args.out:
-            res = run_scenarios(files, args.backends, args.out, progress=not args.quiet)
+            res = run_scenarios(files, args.backends, args.out, workers=args.workers, progress=not args.quiet)
             tables.append(res.metrics)
         else:
             with tempfile.TemporaryDirectory(prefix="pushpose-regress-") as tmp:
-                res = run_scenarios(files, args.backends, tmp, progress=not args.quiet, report=False)
+                res = run_scenarios(
+                    files, args.backends, tmp, workers=args.workers, progress=not args.quiet, report=False
+                )
                 tables.append(res.metrics)
     metrics = pd.concat(tables, ignore_index=True)
     failures, gated, skipped = check_gate(metrics)
@@ -509,6 +512,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--baseline", default=None, help="baseline JSON to compare the metrics with")
     p.add_argument("--update-baseline", action="store_true", help="record the metrics as the new baseline")
     p.add_argument(
+        "--workers", type=_positive_int, default=None, help="worker processes (default: one per core)"
+    )
+    p.add_argument(
         "--drift", type=_nonnegative_float, default=0.5, help="allowed fractional growth over the baseline"
     )
     p.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -642,6 +648,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BackendError as exc:
         where = f" at t = {exc.t:.4g} s" if exc.t is not None else ""
         print(f"pushpose: backend failed ({exc.kind}){where}: {exc}", file=sys.stderr)
+        return 1
+    except BrokenExecutor as exc:  # a worker process died: an engine crashed, or it ran out of memory
+        print(f"pushpose: a worker process died (an engine crash, or out of memory): {exc}", file=sys.stderr)
         return 1
     except OSError as exc:  # a file the command needed (not a scenario's key) could not be used
         where = f"{exc.filename}: " if exc.filename else ""

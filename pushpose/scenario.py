@@ -24,6 +24,8 @@ from typing import Any
 from pushpose.errors import ScenarioError
 
 __all__ = [
+    "MAX_DURATION_S",
+    "MAX_OUTPUT_ROWS",
     "MAX_SWEEP_SAMPLES",
     "ContactSpec",
     "FingerSpec",
@@ -46,6 +48,27 @@ TOLERANCE_KEYS = ("u_max_deg", "theta_end_deg", "position_end_m")
 #: is one push per backend, each a few ms (analytic) to a second (MuJoCo), plus a few files:
 #: 10 000 samples is already hours of engine time on two cores.
 MAX_SWEEP_SAMPLES = 10_000
+
+#: The longest push, s, and the most output rows (duration / output.dt) one push may have;
+#: longer is refused (exit 2). The bundled pushes last 1 to 2 s; engines step at 0.1 to 1 ms,
+#: so a 600 s push is already millions of engine steps.
+MAX_DURATION_S = 600.0
+
+#: The fields a ``[sweep]`` may vary, with the range every value must have (as in the file)
+#: and the shape that uses the field (None: every shape).
+SWEEPABLE: dict[str, tuple[str, str | None]] = {
+    "start.s0": ("any", None),
+    "start.u0": ("any", None),
+    "plane.mu": (">= 0", None),
+    "plane.g": ("> 0", None),
+    "contact.mu": (">= 0", None),
+    "object.mass": ("> 0", None),
+    "finger.radius": ("> 0", "disc"),
+    "finger.length": ("> 0", "line"),
+    "finger.angle": ("any", None),
+    "output.dt": ("> 0", None),
+}
+MAX_OUTPUT_ROWS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -436,9 +459,14 @@ def _parse_motion(r: _Reader, data: dict[str, Any]) -> tuple[MotionSegment, ...]
     return (MotionSegment(duration=float(dur), acceleration=acc),)
 
 
-def _parse_sweep(r: _Reader, data: dict[str, Any]) -> Sweep:
+def _parse_sweep(r: _Reader, data: dict[str, Any], finger_shape: str) -> Sweep:
     r.check_keys(data, "sweep", {"parameter", "values", "start", "stop", "num"})
     param = r.string(data, "sweep", "parameter")
+    if param not in SWEEPABLE:
+        raise r.fail("sweep.parameter", f"cannot vary {param!r} (can: {', '.join(SWEEPABLE)})")
+    needs = SWEEPABLE[param][1]
+    if needs is not None and needs != finger_shape:
+        raise r.fail("sweep.parameter", f"{param} is not a field of a {finger_shape} finger")
     if "values" in data:
         if any(k in data for k in ("start", "stop", "num")):
             raise r.fail("sweep.values", "give either values or start, stop and num")
@@ -573,7 +601,7 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
 
     sweep = None
     if "sweep" in data:
-        sweep = _parse_sweep(r, r.table(data, "sweep"))
+        sweep = _parse_sweep(r, r.table(data, "sweep"), finger.shape)
     tolerance = _parse_tolerance(r, r.table(data, "tolerance", required=False))
     backends_t = r.table(data, "backends", required=False)
     backends: dict[str, dict[str, Any]] = {}
@@ -604,12 +632,41 @@ def parse_scenario(data: Mapping[str, Any], *, source: str | None = None) -> Sce
         where = f"checking {Path(source).name if source else name}"
         samples = progress(scenario.samples(), total=scenario.n_samples, desc=where, unit="sample")
         for i, (_, sample) in enumerate(samples):
+            r.as_number(
+                sample_value(sample),
+                f"sweep.values[{i}]",
+                positive=SWEEPABLE[sweep.parameter][0] == "> 0",
+                nonnegative=SWEEPABLE[sweep.parameter][0] == ">= 0",
+            )
+            _check_size(r, sample, f"sweep.values[{i}]")
             validate_geometry(sample, key_hint=f"sweep.values[{i}]")
             validate_pressure(sample)
     else:
+        _check_size(r, scenario, None)
         validate_geometry(scenario)
         validate_pressure(scenario)
     return scenario
+
+
+def sample_value(sample: Scenario) -> float:
+    """The value of a sample's swept field."""
+    assert sample.sweep is not None
+    if sample.sweep.parameter == "output.dt":
+        return sample.output_dt
+    table, _, key = sample.sweep.parameter.partition(".")
+    return getattr(getattr(sample, table), key)
+
+
+def _check_size(r: _Reader, sc: Scenario, hint: str | None) -> None:
+    """Refuse a push longer than MAX_DURATION_S or with more than MAX_OUTPUT_ROWS rows."""
+    swept = sc.sweep.parameter if sc.sweep is not None and hint else ""
+    if sc.duration > MAX_DURATION_S:
+        key = "motion.segments" if len(sc.motion) > 1 else "motion.duration"
+        raise r.fail(key, f"a push of {sc.duration:g} s: at most {MAX_DURATION_S:g} s")
+    rows = sc.duration / sc.output_dt
+    if rows > MAX_OUTPUT_ROWS:
+        key = hint if swept == "output.dt" else "output.dt"
+        raise r.fail(key, f"{rows:.3g} output rows (duration / output.dt): at most {MAX_OUTPUT_ROWS}")
 
 
 def load_scenario(path: str | Path) -> Scenario:

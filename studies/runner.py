@@ -33,7 +33,7 @@ import pandas as pd
 
 from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.errors import BackendError, ScenarioError
-from pushpose.progress import progress
+from pushpose.progress import progress as delayed_progress
 from pushpose.scenario import Scenario, load_scenario
 
 __all__ = ["Job", "RunResult", "run_scenarios"]
@@ -176,7 +176,9 @@ def plan_jobs(
             if reason and backend != REFERENCE:
                 skipped.append((sc.name, backend, reason[1] if isinstance(reason, tuple) else reason))
                 continue
-            samples = progress(sc.samples(), total=sc.n_samples, desc=f"planning {sc.name} on {backend}")
+            samples = delayed_progress(
+                sc.samples(), total=sc.n_samples, desc=f"planning {sc.name} on {backend}"
+            )
             for i, (value, sample) in enumerate(samples):
                 settings = instance.settings_for(sample)  # validates [backends.NAME] early
                 key = _scenario_key(sample, backend, settings)
@@ -261,7 +263,7 @@ def run_scenarios(
 
     results: dict[tuple[str, int, str], tuple[str, pd.DataFrame | None, dict[str, Any]]] = {}
     todo = []
-    for job in progress(jobs, total=len(jobs), desc="reading the cache", unit="push"):
+    for job in delayed_progress(jobs, total=len(jobs), desc="reading the cache", unit="push"):
         cached = None if force else _load_cached(job)
         if cached is None:
             todo.append(job)
