@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.pushpose-installed
 
-.PHONY: venv demo test lint bench gate gate-baseline clean
+.PHONY: venv demo test test-all lint bench gate gate-baseline clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,7 +20,12 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/pushpose run scenarios/figure5-triangle.toml --out reports/figure5
 
+# the fast suite (CI runs it); tests marked `slow` (long engine runs, the full report, the
+# every-backend fuzz) run only in `make test-all`
 test: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+test-all: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)

@@ -151,6 +151,17 @@ def main() -> int:
             lambda: sense_with_table(sc, contacts, table=table), runs=20, warmup=2
         )
 
+    # the comparison report of a 61-sample sweep (the synthetic pushes of tests/test_report.py);
+    # the test checks its size, this measures its time
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_report import make_inputs
+
+    from pushpose.reports import build_report
+
+    inputs = make_inputs(61)
+    with tempfile.TemporaryDirectory() as tmp:
+        results["report_61_samples"] = repeat(lambda: build_report(Path(tmp), *inputs), runs=3, warmup=0)
+
     # cold starts in fresh processes (compile caches warm, as after the first run)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "o.csv"

@@ -16,14 +16,16 @@ __all__ = ["AnimationSection"]
 
 
 class AnimationSection(Section):
-    """A small GIF (``frames`` frames at ``dpi``) of the first chosen sample."""
+    """A small GIF (``frames`` frames) of the first chosen sample, ``size_in`` x ``dpi`` =
+    420 pixels wide: the width the report shows it at (``figure.anim img``), so the browser
+    neither scales it up (blurred) nor down."""
 
     id = "animation"
     title = "Animation"
     frames = 32
     fps = 8
-    dpi = 80
-    size_in = 4.6
+    dpi = 100
+    size_in = 4.2
 
     def get_context(self, data: ReportData) -> dict[str, Any]:
         for ch in data.chosen:
@@ -104,7 +106,8 @@ class AnimationSection(Section):
             else:
                 (fing,) = ax.plot(*d["finger"][0].T, color=st.color, lw=2.5)
             artists[b] = (obj, fing, fill)
-        ax.legend(loc="upper left", fontsize=7)
+        # below the axes, never over the object
+        fig.legend(loc="outside lower center", ncols=len(artists), fontsize=7, frameon=False)
         title = ax.set_title("", fontsize=8)
         times = c["times"]
 

@@ -46,6 +46,11 @@ class SensitivitySection(Section):
                     "u_max": r["u_max_deg"].to_numpy(float),
                     "ok": ok,
                     "sensitive": r["sensitive"].to_numpy(bool),
+                    "events_change": (
+                        r["events_change"].fillna(False).to_numpy(bool)
+                        if "events_change" in r
+                        else np.zeros(len(r), bool)
+                    ),
                     "within": r["within_tolerance"].to_numpy(bool),
                     "tol": sorted({float(x) for x in r["tolerance_u_max_deg"] if math.isfinite(float(x))}),
                     "failed": int((~ok).sum()),
@@ -75,9 +80,11 @@ class SensitivitySection(Section):
                 ok = s["ok"] & np.isfinite(s["u_max"]) & np.isfinite(s["sens"])
                 x = np.maximum(s["sens"], floor_x)
                 y = np.maximum(s["u_max"], floor_y)
-                for mask, filled, lab in (
-                    (ok & ~s["sensitive"], True, b),
-                    (ok & s["sensitive"], False, f"{b} (sensitive)"),
+                events = s["sensitive"] & s["events_change"]
+                for mask, fill, lab in (
+                    (ok & ~s["sensitive"], "full", b),
+                    (ok & s["sensitive"] & ~events, "none", f"{b} (sensitive)"),
+                    (ok & events, "left", f"{b} (sensitive: the contact events change)"),
                 ):
                     if mask.any():
                         ax.plot(
@@ -87,11 +94,18 @@ class SensitivitySection(Section):
                             marker=st.marker,
                             ms=5,
                             color=st.color,
-                            mfc=st.color if filled else "none",
+                            mfc="none" if fill == "none" else st.color,
+                            fillstyle="full" if fill == "none" else fill,
                             alpha=0.85,
                             label=lab,
                             zorder=st.zorder,
                         )
+                n_events = int((ok & events & (s["sens"] <= thr)).sum()) if math.isfinite(thr) else 0
+                if n_events:
+                    notes.append(
+                        f"{n_events} {esc(b)} sample(s) left of the threshold are sensitive because "
+                        "the sequence of contact events changes within ±0.2 mm of s0"
+                    )
                 for tol in s["tol"]:
                     ax.axhline(tol, color=st.color, ls="--", lw=1.1, label=f"{b} tolerance {fmt(tol)}°")
                 if s["failed"]:
@@ -107,7 +121,9 @@ class SensitivitySection(Section):
             uri = png_data_uri(fig)
             cap = (
                 "Each marker is one sample of one engine; hollow markers are sensitive "
-                "samples (not gated unless the scenario includes them). Values at or "
+                "samples (not gated unless the scenario includes them), half-filled ones "
+                "sensitive because the sequence of contact events changes within ±0.2 mm of s0, "
+                "whatever their slope (so they can sit left of the threshold line). Values at or "
                 "below the axis floor are zero. " + "; ".join(notes) + ("." if notes else "")
             )
             out.append(figure_html(uri, f"{p['scenario']} error against sensitivity", cap))

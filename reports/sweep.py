@@ -122,24 +122,28 @@ class SweepSection(Section):
                     a.axvspan(lo, hi, color="0.82", alpha=0.6, lw=0, zorder=0)
                 for v in p["vertices"]:
                     a.axvline(v, color="0.45", lw=0.8, ls=":", zorder=1)
+            engines = [b for b in p["curves"] if b != REFERENCE]
             for b, cv in p["curves"].items():
                 st = styles[b]
                 if b == REFERENCE:
                     u = np.where(cv["ok"], cv["u"], np.nan)
                     ax.plot(cv["x"], u, color=st.color, lw=1.6, label="analytic", zorder=3)
                 else:
+                    # hollow markers growing with the engine's rank, later (bigger) ones drawn
+                    # beneath: where engines agree, each marker stays visible around the last
+                    rank = engines.index(b)
                     ok = cv["ok"]
                     ax.plot(
                         cv["x"][ok],
                         cv["u"][ok],
                         ls="none",
                         marker=st.marker,
-                        ms=4.2,
+                        ms=4.2 + 2.2 * rank,
                         mfc="none",
                         mew=1.1,
                         color=st.color,
                         label=b,
-                        zorder=st.zorder,
+                        zorder=10 - rank,
                     )
             handles, labels = ax.get_legend_handles_labels()
             if p["bands"]:

@@ -20,6 +20,20 @@ from pushpose.reports.html import esc, figure_html, fmt
 __all__ = ["TimeSeriesSection"]
 
 
+def _event_labels(events: list[tuple[float, str]], min_gap: float) -> list[tuple[float, str]]:
+    """(time, label) per group of events less than ``min_gap`` s after the group's previous one,
+    labelled at the group's first time with the kinds joined in order."""
+    groups: list[tuple[float, float, list[str]]] = []
+    for t, kind in sorted(events, key=lambda e: e[0]):
+        name = kind.replace("_", " ")
+        if groups and t - groups[-1][1] < min_gap:
+            first, _, names = groups[-1]
+            groups[-1] = (first, t, names if name in names else [*names, name])
+        else:
+            groups.append((t, t, [name]))
+    return [(first, ", ".join(names)) for first, _, names in groups]
+
+
 class TimeSeriesSection(Section):
     """Contact u(t) overlays and pose error against time for the chosen samples."""
 
@@ -85,15 +99,18 @@ class TimeSeriesSection(Section):
                 st = styles[b]
                 ax_u.plot(p["t"], p["u"], lw=1.8 if b == REFERENCE else 1.3, label=b, **st.line())
             ymin, ymax = ax_u.get_ylim()
+            x0, x1 = ax_u.get_xlim()
             for b, evs in it["events"].items():
                 st = styles.get(b)
                 if st is None:
                     continue
-                for t, kind in evs:
+                for t, _kind in evs:
                     ax_u.axvline(t, color=st.color, lw=0.7, ls=st.linestyle, alpha=0.6)
-                    if b == REFERENCE:
+                if b == REFERENCE:
+                    # events closer than a label's width share one label ("contact lost, at rest")
+                    for t, text in _event_labels(evs, 0.035 * (x1 - x0)):
                         ax_u.annotate(
-                            kind.replace("_", " "),
+                            text,
                             (t, 1.0),
                             xycoords=("data", "axes fraction"),
                             xytext=(-2, -3),

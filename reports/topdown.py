@@ -83,7 +83,7 @@ class TopDownSection(Section):
                     ax.spines[:].set_color("0.75")
                     ax.set_title(f"t = {it['times'][i]:.2f} s", fontsize=8)
                 row[0].set_ylabel(it["label"].replace(f"{name} ", "", 1).replace(" (", "\n("), fontsize=7.5)
-                _scale_bar(row[0], lo, hi)
+                _scale_bar(row[0], lo, hi, _panel_points(it["drawn"], 0))
             handles = [
                 row_ax
                 for row_ax in axes[0, 0].get_lines()
@@ -139,22 +139,49 @@ def _limits(drawn: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     return lo - pad, hi + pad
 
 
-def _scale_bar(ax, lo: np.ndarray, hi: np.ndarray) -> None:
-    """A bar of a round length, about a quarter of the panel, bottom left."""
+def _panel_points(drawn: Mapping[str, Any], i: int) -> np.ndarray:
+    """Every point drawn in panel ``i`` (outlines, fingers, paths), (k, 2) m."""
+    pts = [
+        np.concatenate([d["object"][i], d["finger"][i], d["finger_path"], d["centroid_path"]])
+        for d in drawn.values()
+    ]
+    out = np.concatenate(pts) if pts else np.zeros((0, 2))
+    return out[np.isfinite(out).all(axis=1)]
+
+
+def _scale_bar(ax, lo: np.ndarray, hi: np.ndarray, drawn: np.ndarray | None = None) -> None:
+    """A bar of a round length, about a quarter of the panel, with its label on a white ground,
+    in the corner where the least is drawn (``drawn``: (k, 2) points of the panel)."""
     span = float(hi[0] - lo[0])
     nice = [0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0]
     length = max([n for n in nice if n <= 0.3 * span] or [nice[0]])
     text = f"{length * 100:g} cm" if length < 1 else f"{length:g} m"
-    x0 = lo[0] + 0.05 * (hi[0] - lo[0])
-    y0 = lo[1] + 0.04 * (hi[1] - lo[1])
+    w, h = hi - lo
+    corners = []  # (x0, y0 of the bar, the box bar and label take, label above or below)
+    for cx in (0, 1):
+        for cy in (0, 1):
+            x0 = lo[0] + 0.05 * w if cx == 0 else hi[0] - 0.05 * w - length
+            y0 = lo[1] + 0.05 * h if cy == 0 else hi[1] - 0.05 * h
+            box_lo = np.array([x0 - 0.02 * w, y0 - (0.02 if cy == 0 else 0.14) * h])
+            box_hi = np.array([x0 + length + 0.02 * w, y0 + (0.14 if cy == 0 else 0.02) * h])
+            corners.append((x0, y0, box_lo, box_hi, cy == 0))
+    if drawn is not None and len(drawn):
+
+        def crowd(c) -> int:
+            return int(((drawn >= c[2]) & (drawn <= c[3])).all(axis=1).sum())
+
+        x0, y0, _, _, above = min(corners, key=crowd)  # ties: the first, bottom left
+    else:
+        x0, y0, _, _, above = corners[0]
     ax.plot([x0, x0 + length], [y0, y0], color="0.1", lw=2, solid_capstyle="butt", zorder=10)
     ax.annotate(
         text,
         (x0 + length / 2, y0),
-        xytext=(0, 2),
+        xytext=(0, 2 if above else -2),
         textcoords="offset points",
         ha="center",
-        va="bottom",
+        va="bottom" if above else "top",
         fontsize=6.5,
-        zorder=10,
+        zorder=11,
+        bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85},
     )

@@ -429,6 +429,16 @@ def _markdown(
     return "\n".join(head + lines)
 
 
+def _spaced(values: np.ndarray, factor: float = 1.6) -> list[float]:
+    """The positive finite ``values``, ascending, keeping each at least ``factor`` times the last
+    kept (so tick labels on a log axis do not run into each other)."""
+    kept: list[float] = []
+    for v in sorted({float(x) for x in values if np.isfinite(x) and x > 0}):
+        if not kept or v >= factor * kept[-1]:
+            kept.append(v)
+    return kept
+
+
 def _plot(summary: pd.DataFrame, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -486,11 +496,30 @@ def _plot(summary: pd.DataFrame, path: Path) -> None:
     axes[0, 1].set_title(
         "error against time step (base N)\ndashed: against the finest dt (time-step error alone)"
     )
-    dts = sorted(set(summary.loc[summary["sweep"] == "dt", "dt_s"] * 1e3))
-    if dts and axes[1, 1].get_xscale() == "log":
-        axes[1, 1].xaxis.set_major_locator(FixedLocator(dts))
-        axes[1, 1].xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        axes[1, 1].xaxis.set_minor_formatter(NullFormatter())
+    # ticks at the values studied (thinned so labels keep apart), plain numbers, no minor
+    # labels: matplotlib's own minor labels on a short log axis ("2x10^1 3x10^1 4x10^1") overlap
+    studied = {
+        0: summary.loc[summary["sweep"] == "N", "support_points"],
+        1: summary.loc[summary["sweep"] == "dt", "dt_s"] * 1e3,
+    }
+    plain = FuncFormatter(lambda v, _: f"{v:.4g}")
+    for col, values in studied.items():
+        ticks = _spaced(values.to_numpy(float))
+        if ticks and axes[1, col].get_xscale() == "log":
+            axes[1, col].xaxis.set_major_locator(FixedLocator(ticks))
+            axes[1, col].xaxis.set_major_formatter(plain)
+            axes[1, col].xaxis.set_minor_formatter(NullFormatter())
+
+    def two_and_five(v: float, _pos) -> str:  # minor labels at 2 and 5 x 10^k only
+        mantissa = v / 10 ** np.floor(np.log10(v) + 1e-9)
+        return f"{v:.3g}" if round(mantissa) in (2, 5) else ""
+
+    for ax in axes.flat:
+        if ax.get_yscale() == "log":
+            span = ax.get_ylim()[1] / ax.get_ylim()[0]
+            ax.yaxis.set_major_formatter(plain)
+            minor = plain if span < 10 else FuncFormatter(two_and_five) if span < 1e3 else NullFormatter()
+            ax.yaxis.set_minor_formatter(minor)
     axes[0, 0].set_ylabel("max |Δu| against analytic (deg), worst sample")
     axes[1, 0].set_ylabel("wall time per push (s)")
     axes[1, 0].set_xlabel("support points N (realised)")

@@ -291,3 +291,13 @@ def test_warmup_says_what_it_compiles(capsys):
     code, err = _run(["warmup"], capsys)
     assert code == 0
     assert "[1/6] polygon object, disc finger" in err and "[6/6]" in err
+
+
+def test_a_listening_scheduler_address_passes_the_check():
+    from pushpose.cli import _check_scheduler
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))  # a free port, not 8787
+        s.listen()
+        _check_scheduler(f"tcp://127.0.0.1:{s.getsockname()[1]}")
+        _check_scheduler(f"127.0.0.1:{s.getsockname()[1]}")

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import re
-import time
 
 import numpy as np
 import pandas as pd
@@ -346,14 +345,12 @@ def test_report_without_sweep_or_engines_still_renders(tmp_path):
     assert "data:image/gif;base64," in html
 
 
-def test_full_sweep_builds_quickly_and_stays_small(tmp_path):
-    inputs = make_inputs(61)
-    t0 = time.perf_counter()
-    build_report(tmp_path, *inputs)
-    seconds = time.perf_counter() - t0
+@pytest.mark.slow
+def test_full_sweep_report_stays_small(tmp_path):
+    # how long it takes is measured by `make bench` (report_61_samples), never asserted here
+    build_report(tmp_path, *make_inputs(61))
     size = (tmp_path / "index.html").stat().st_size
     assert size < 5e6, f"index.html is {size / 1e6:.1f} MB"
-    assert seconds < 60, f"the 61-sample report took {seconds:.0f} s"
 
 
 def test_two_scenarios_get_per_scenario_rows(tmp_path):
