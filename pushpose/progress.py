@@ -16,7 +16,7 @@ __all__ = ["DELAY_S", "enabled", "progress", "set_enabled"]
 T = TypeVar("T")
 
 #: A bar appears once its loop has run this long, s (well within the 2 s a user waits for a sign).
-DELAY_S = 1.0
+DELAY_S = 0.5
 
 _ENABLED = True
 

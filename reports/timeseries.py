@@ -22,7 +22,8 @@ __all__ = ["TimeSeriesSection"]
 
 def _event_labels(events: list[tuple[float, str]], min_gap: float) -> list[tuple[float, str]]:
     """(time, label) per group of events less than ``min_gap`` s after the group's previous one,
-    labelled at the group's first time with the kinds joined in order."""
+    labelled at the group's first time with the kinds in order, one line each (rotated, the
+    lines stand side by side left of the tick instead of running down into the curve)."""
     groups: list[tuple[float, float, list[str]]] = []
     for t, kind in sorted(events, key=lambda e: e[0]):
         name = kind.replace("_", " ")
@@ -31,7 +32,7 @@ def _event_labels(events: list[tuple[float, str]], min_gap: float) -> list[tuple
             groups[-1] = (first, t, names if name in names else [*names, name])
         else:
             groups.append((t, t, [name]))
-    return [(first, ", ".join(names)) for first, _, names in groups]
+    return [(first, "\n".join(names)) for first, _, names in groups]
 
 
 class TimeSeriesSection(Section):
@@ -107,7 +108,7 @@ class TimeSeriesSection(Section):
                 for t, _kind in evs:
                     ax_u.axvline(t, color=st.color, lw=0.7, ls=st.linestyle, alpha=0.6)
                 if b == REFERENCE:
-                    # events closer than a label's width share one label ("contact lost, at rest")
+                    # events closer than a label's width share one label, a line per event
                     for t, text in _event_labels(evs, 0.035 * (x1 - x0)):
                         ax_u.annotate(
                             text,
