@@ -218,7 +218,8 @@ def run_table1(
             client = Client(scheduler)
         else:
             n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            # ":0": the scheduler's HTTP server on a free port (None still binds Dask's 8787)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
             client = Client(cluster)
         try:
             futures = []

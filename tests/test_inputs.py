@@ -301,3 +301,22 @@ def test_a_listening_scheduler_address_passes_the_check():
         s.listen()
         _check_scheduler(f"tcp://127.0.0.1:{s.getsockname()[1]}")
         _check_scheduler(f"127.0.0.1:{s.getsockname()[1]}")
+
+
+def test_table1_local_cluster_needs_no_fixed_port(tmp_path, recwarn):
+    """Dask's scheduler and workers take free ports (scheduler_port 0, no dashboard), so a
+    taken 8787, Dask's default dashboard port, changes nothing."""
+    from pushpose.studies.table1 import run_table1
+
+    blocker = socket.socket()
+    try:
+        blocker.bind(("127.0.0.1", 8787))
+        blocker.listen()
+    except OSError:
+        pass  # already taken by someone else: the same condition
+    try:
+        table = run_table1(tmp_path, counts={"ellipse-ellipse": 1}, workers=1, chunk=1, progress=False)
+    finally:
+        blocker.close()
+    assert int(table["tests"].iloc[0]) == 1
+    assert not [w for w in recwarn if "8787" in str(w.message)]
