@@ -4,10 +4,12 @@ keeps the paper's frictionless-finger assumption does not."""
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from pushpose.studies.assumptions import run_assumption_costs
 
 
+@pytest.mark.slow  # 55 s in the measured suite (--durations at load ~22)
 def test_knowing_the_finger_friction_recovers_poses_the_paper_model_misses(tmp_path, monkeypatch):
     monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path / "cache"))
     summary = run_assumption_costs(tmp_path, samples=6, sigmas_deg=(0.0,), progress=False)

@@ -29,6 +29,7 @@ def cache(tmp_path, monkeypatch):
     monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path / "cache"))
 
 
+@pytest.mark.slow  # 68 s in the measured suite (--durations at load ~22)
 def test_small_experiment_is_persisted_and_reused(tmp_path, cache):
     out = tmp_path / "exp"
     kwargs = dict(

@@ -326,7 +326,7 @@ def test_fuzz_simulate_run_regress():
     assert counts.get("2", 0) > 0 and counts.get("0", 0) > 0, counts
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # 835 s in the measured suite (--durations at load ~22)
 def test_fuzz_every_backend():
     counts = _fuzz(("analytic", "pymunk", "mujoco"), 4 * EXAMPLES)
     assert counts.get("2", 0) > 0 and counts.get("0", 0) > 0, counts

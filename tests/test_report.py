@@ -345,7 +345,7 @@ def test_report_without_sweep_or_engines_still_renders(tmp_path):
     assert "data:image/gif;base64," in html
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # 24 s in the measured suite (--durations at load ~22)
 def test_full_sweep_report_stays_small(tmp_path):
     # how long it takes is measured by `make bench` (report_61_samples), never asserted here
     build_report(tmp_path, *make_inputs(61))
@@ -353,6 +353,7 @@ def test_full_sweep_report_stays_small(tmp_path):
     assert size < 5e6, f"index.html is {size / 1e6:.1f} MB"
 
 
+@pytest.mark.slow  # 31 s in the measured suite (--durations at load ~22)
 def test_two_scenarios_get_per_scenario_rows(tmp_path):
     import dataclasses
 

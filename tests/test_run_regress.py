@@ -132,6 +132,7 @@ def test_unwritable_output_folder_is_exit_2(tmp_path, capsys):
         ro.chmod(0o700)
 
 
+@pytest.mark.slow  # 30 s in the measured suite (--durations at load ~22)
 def test_a_killed_run_resumes_without_recomputing(tmp_path):
     scenario = tmp_path / "sweep.toml"
     scenario.write_text((GATE / "figure5.toml").read_text().replace("num = 10", "num = 12"))
