@@ -373,7 +373,6 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     if samples is None and args.quick:
         samples = 8
     t0 = time.perf_counter()
-    _starting(args, "experiment: loading the scenarios and backends, then the pushes")
     df = run_experiment(
         args.out,
         scenarios=args.scenarios or DEFAULT_SCENARIOS,
@@ -409,7 +408,6 @@ def _cmd_converge(args: argparse.Namespace) -> int:
 
     options = dict(QUICK) if args.quick else {}
     t0 = time.perf_counter()
-    _starting(args, "converge: loading the engines and warming them up, then the study's pushes")
     df = run_study(
         args.out,
         engines=tuple(args.engines or ("pymunk", "mujoco")),
@@ -436,7 +434,6 @@ def _cmd_assumptions(args: argparse.Namespace) -> int:
     if args.samples < 1:
         raise ScenarioError("must be >= 1", key="--samples")
     scenario = args.scenario or str(resources.files("pushpose.scenarios").joinpath("figure5-triangle.toml"))
-    _starting(args, "assumptions: building the worlds and models, then the sensing queries")
     summary = run_assumption_costs(
         args.out,
         scenario=scenario,
@@ -446,13 +443,6 @@ def _cmd_assumptions(args: argparse.Namespace) -> int:
     )
     print(summary.to_string(index=False))
     return 0
-
-
-def _starting(args: argparse.Namespace, what: str) -> None:
-    """One line on stderr as a long command starts (its progress bar comes after a set-up
-    that can take seconds: imports, the compiled model's load or first compile)."""
-    if not getattr(args, "quiet", False):
-        print(what, file=sys.stderr, flush=True)
 
 
 def _cmd_warmup(args: argparse.Namespace) -> int:

@@ -229,7 +229,6 @@ def run_study(
     unique = list(dict.fromkeys((r, n, dt) for r, (_, n, dt) in plan))
 
     started = time.perf_counter()
-    _warm_up(chosen, base_sc)
     runs: dict[tuple[Recipe, int, float, float], dict[str, Any]] = {}
     refs: dict[float, pd.DataFrame | None] = {}
     bar = tqdm(
@@ -240,6 +239,8 @@ def run_study(
         file=sys.stderr,
     )
     try:
+        bar.set_postfix_str("warming up the engines", refresh=True)  # the bar shows during it
+        _warm_up(chosen, base_sc)
         for s0 in samples:
             sc = base_sc.replace_value("start.s0", float(s0))
             try:
