@@ -375,6 +375,27 @@ def _sense_trace():
     return (lambda: sense_trace(sc, times, u, sigma=1.0, table=table)), check
 
 
+@case("report_61_samples", runs=3, warmup=0)
+def _report_61():
+    """The comparison report of a 61-sample sweep (the synthetic pushes of
+    tests/test_report.py; the test checks its content and size, this times it)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_report import make_inputs
+
+    from pushpose.reports import build_report
+
+    inputs = make_inputs(61)
+    out = Path(tempfile.mkdtemp(prefix="pushpose-bench-"))
+
+    def check(_) -> str:
+        page = out / "index.html"
+        if not page.is_file() or page.stat().st_size == 0:
+            raise CheckFailed("report_61_samples: no index.html written")
+        return f"index.html written ({page.stat().st_size / 2**20:.2f} MiB)"
+
+    return (lambda: build_report(out, *inputs)), check
+
+
 # ---------------------------------------------------------------- cold starts
 
 

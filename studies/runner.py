@@ -35,6 +35,7 @@ from pushpose.atomic import atomic_write, atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
 from pushpose.fingerprint import engine_identity, fingerprint, scenario_identity, source_hash
 from pushpose.jobs import Job, ParquetFile, run_jobs
+from pushpose.progress import progress as delayed_progress
 from pushpose.scenario import Scenario, load_scenario
 from pushpose.schema import METRIC_COLUMNS, REFERENCE, TRAJECTORY_COLUMNS
 
@@ -122,7 +123,10 @@ def plan_jobs(
                 skipped.append((sc.name, backend, reason[1] if isinstance(reason, tuple) else reason))
                 continue
             engine = engine_identity(backend)
-            for i, (value, sample) in enumerate(sc.samples()):
+            samples = delayed_progress(
+                sc.samples(), total=sc.n_samples, desc=f"planning {sc.name} on {backend}"
+            )
+            for i, (value, sample) in enumerate(samples):
                 settings = instance.settings_for(sample)  # validates [backends.NAME] early
                 reference = backend == REFERENCE
                 key = fingerprint(
