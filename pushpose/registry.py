@@ -14,7 +14,7 @@ from typing import Any
 
 from pushpose.errors import BackendUnavailable, ScenarioError
 
-__all__ = ["BackendInfo", "get_backend", "list_backends", "make_backend", "register_backend"]
+__all__ = ["BackendInfo", "backend_names", "get_backend", "list_backends", "make_backend", "register_backend"]
 
 ENTRY_POINT_GROUP = "pushpose.backends"
 
@@ -74,6 +74,12 @@ def _targets() -> dict[str, tuple[str, str, str]]:
     for n, (t, h) in _EXTRA.items():
         out[n] = (t, h, "registered")
     return out
+
+
+def backend_names() -> list[str]:
+    """Names of every known backend, available or not (scenario files are checked against
+    these: an unknown ``[backends.NAME]`` table is refused at load)."""
+    return sorted(_targets())
 
 
 def get_backend(name: str) -> type:
