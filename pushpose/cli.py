@@ -492,6 +492,17 @@ def _cmd_assumptions(args: argparse.Namespace) -> int:
     return 0
 
 
+def _engine_counts(items: Sequence[str] | None) -> dict[str, int]:
+    """``ENGINE=K`` items (K >= 1) as a mapping; a malformed one is a one-line error."""
+    out: dict[str, int] = {}
+    for item in items or ():
+        name, _, n = item.partition("=")
+        if not name or not n.isdigit() or int(n) < 1:
+            raise ScenarioError(f"{item!r} is not ENGINE=K with K >= 1", key="--default-samples")
+        out[name] = int(n)
+    return out
+
+
 def _cmd_scorecard(args: argparse.Namespace) -> int:
     from pushpose.studies.scorecard import run_scorecard
 
@@ -502,6 +513,7 @@ def _cmd_scorecard(args: argparse.Namespace) -> int:
         cache=args.cache,
         docs=args.docs,
         recipe_samples=args.recipe_samples,
+        default_samples=_engine_counts(args.default_samples),
         workers=args.workers,
         progress=not args.quiet,
         command=" ".join(["pushpose", *sys.argv[1:]]),
@@ -725,6 +737,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--docs", default=None, help="Markdown file whose scorecard block to replace")
     p.add_argument(
         "--recipe-samples", type=_positive_int, default=None, help="samples per sweep for non-default recipes"
+    )
+    p.add_argument(
+        "--default-samples",
+        action="append",
+        metavar="ENGINE=K",
+        help="K evenly spaced samples per sweep for ENGINE's default recipe (repeat; default: every sample)",
     )
     p.add_argument(
         "--workers", type=_positive_int, default=None, help="worker processes (default: one per core)"

@@ -29,8 +29,14 @@ Extending it to a new backend. A backend class may define
   per-step Python (without it the overhead column says why it is missing);
 * an entry in :data:`pushpose.studies.convergence.RECIPES` for the convergence columns.
 
-For the built-in pymunk and MuJoCo backends, which predate this, :data:`BUILTIN_RECIPES`
-and :data:`RAW_STEP_ADAPTORS` give the same information from outside.
+Every engine backend here (pymunk, MuJoCo, Bullet, Drake) defines both on its class: the
+scorecard never reaches into a backend's modules.
+
+The overhead is a correct measurement only when both sides time the same steps of the same
+model: the push runs ``steps`` engine steps and more (read-out, checks), so its CPU time is
+at least ``steps`` raw steps and the ratio is at least 1 up to timing noise. Both sides are
+taken as the minimum of :data:`OVERHEAD_REPEATS` runs (the first push of a process also
+loads numba's cache and the engine), which removes one-off costs from each side alike.
 
 Output in ``out`` (atomic): ``scorecard.json`` (every figure, with the command), and
 ``scorecard.md``; with ``docs``, the table replaces the block between
@@ -43,9 +49,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from importlib import resources
@@ -60,9 +65,8 @@ from pushpose.errors import ScenarioError
 from pushpose.scenario import Scenario, Sweep, load_scenario
 
 __all__ = [
-    "BUILTIN_RECIPES",
+    "OVERHEAD_REPEATS",
     "QUICK",
-    "RAW_STEP_ADAPTORS",
     "ScoreRecipe",
     "bundled_sweeps",
     "recipes_for",
@@ -89,29 +93,13 @@ class ScoreRecipe:
         return f"{self.engine} {self.name}"
 
 
-#: Recipes of the built-in engines whose classes carry no ``scorecard_recipes``: the best
-#: and naive settings are those the convergence study and docs/backends.md measured.
-BUILTIN_RECIPES: dict[str, tuple[tuple[str, str, dict[str, Any], str], ...]] = {
-    "pymunk": (
-        ("default", "default", {}, "implicit support friction, N = 256"),
-        ("best", "best", {"support_points": 4096}, "implicit, N = 4096"),
-        ("naive", "naive", {"support": "pivots", "support_points": 256}, "pivot joints"),
-    ),
-    "mujoco": (
-        ("default", "default", {}, "feet, N = 256"),
-        ("best", "best", {"support_points": 1024}, "feet, N = 1024"),
-        ("naive", "naive", {"support": "spheres"}, "spheres rigid on the object"),
-    ),
-}
-
-
 def recipes_for(engine: str) -> list[ScoreRecipe]:
-    """The scorecard recipes of ``engine``: its class's ``scorecard_recipes``, else
-    :data:`BUILTIN_RECIPES`, else its defaults alone. The first is the ``default`` one."""
+    """The scorecard recipes of ``engine``: its class's ``scorecard_recipes``, else its
+    defaults alone. The first is the ``default`` one."""
     from pushpose.registry import get_backend
 
     cls = get_backend(engine)
-    table = getattr(cls, "scorecard_recipes", None) or BUILTIN_RECIPES.get(engine)
+    table = getattr(cls, "scorecard_recipes", None)
     if not table:
         return [ScoreRecipe(engine, "default", "default", (), "the backend's defaults")]
     out = []
@@ -154,42 +142,26 @@ def _with_settings(sc: Scenario, engine: str, settings: Mapping[str, Any]) -> Sc
 def _run(
     scenarios: Sequence[Scenario], backends: Sequence[str], out: Path, workers: int | None, progress: bool
 ):
-    """Run scenario objects like ``pushpose run`` (same cache layout and keys); the metrics."""
-    import os
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
-
+    """Run scenario objects like ``pushpose run`` (same jobs, cache layout and keys, through
+    :func:`pushpose.jobs.run_jobs`); the metrics table and the skipped pairs."""
+    from pushpose.jobs import ParquetFile, run_jobs
     from pushpose.studies import runner
 
     chosen = list(dict.fromkeys([runner.REFERENCE, *backends]))
     output_folder(out, "data/cache")
-    jobs, skipped = runner.plan_jobs(scenarios, chosen, out)
-    results = {}
-    todo = []
-    for job in jobs:
-        job.path.parent.mkdir(parents=True, exist_ok=True)
-        cached = runner._load_cached(job)
-        if cached is None:
-            todo.append(job)
-        else:
-            results[(job.scenario_name, job.index, job.backend)] = cached
-    n_workers = workers or min(os.cpu_count() or 1, max(1, len(todo)))
-    if progress and todo:
-        print(f"scorecard: {len(todo)} pushes to compute in {out}", file=sys.stderr)
-    order = sorted(todo, key=lambda j: j.backend == runner.REFERENCE)
-    if n_workers == 1 or len(order) <= 1:
-        for job in order:
-            runner._run_job(job)
-    else:
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn")) as pool:
-            for fut in as_completed([pool.submit(runner._run_job, job) for job in order]):
-                fut.result()
-    for job in todo:
-        cached = runner._load_cached(job)
-        if cached is None:
-            raise RuntimeError(f"push {job.scenario_name}[{job.index}] on {job.backend} left no result")
-        results[(job.scenario_name, job.index, job.backend)] = cached
-    _samples, metrics, _tidy = runner._tabulate(scenarios, chosen, jobs, results, False)
+    pushes, skipped = runner.plan_jobs(scenarios, chosen, out)
+    stats = run_jobs(
+        [p.job for p in pushes],
+        ParquetFile(),
+        workers=workers,
+        progress=progress,
+        desc=f"scorecard {out.name}",
+        unit="push",
+    )
+    results = {
+        (p.scenario_name, p.index, p.backend): runner._result(stats.results[p.job.key]) for p in pushes
+    }
+    _samples, metrics, _tidy = runner._tabulate(scenarios, pushes, results)
     return metrics, skipped
 
 
@@ -234,115 +206,41 @@ def _accuracy(metrics: pd.DataFrame, durations: Mapping[str, float]) -> dict[str
     }
 
 
-# ---------------------------------------------------------------------------------------
-# Raw step time: the backend's own method, or an adaptor for the older built-ins
-# ---------------------------------------------------------------------------------------
-
-
-def _mujoco_raw(cls: type, scenario: Scenario, settings: Mapping[str, Any], steps: int = 300) -> float:
-    """mj_step on the MuJoCo backend's own model of ``scenario`` (finger moving at 0.1 m/s)."""
-    import importlib
-
-    import mujoco
-
-    from pushpose.geometry import initial_pose, make_finger, make_object
-    from pushpose.pressure import scenario_pressure
-
-    build = None
-    for mod in (cls.__module__, "pushpose.engines.mujoco.model", "pushpose.engines.mujoco_backend"):
-        try:
-            build = getattr(importlib.import_module(mod), "build_model", None)
-        except ImportError:
-            continue
-        if build is not None:
-            break
-    if build is None:
-        raise RuntimeError("no build_model found next to the MuJoCo backend")
-    obj, finger = make_object(scenario.object), make_finger(scenario.finger)
-    full = cls.resolve_settings(settings, where="settings", file=None)
-    pm = build(
-        obj,
-        full,
-        mass=scenario.object.mass,
-        plane_mu=scenario.plane.mu,
-        g=scenario.plane.g,
-        finger=finger,
-        contact_mu=scenario.contact.mu,
-        pressure=scenario_pressure(scenario, obj),
-    )
-    m, d = pm.model, mujoco.MjData(pm.model)
-    u0 = float(finger.u_internal(scenario.start.u0))
-    d.qpos[pm.obj_qpos : pm.obj_qpos + 3] = initial_pose(finger, obj, scenario.start.s0, u0)
-    d.qvel[pm.finger_dof + 1] = 0.1
-    for _ in range(20):
-        mujoco.mj_step(m, d)
-    start = time.process_time()
-    for _ in range(steps):
-        mujoco.mj_step(m, d)
-    return (time.process_time() - start) / steps
-
-
-def _pymunk_raw(cls: type, scenario: Scenario, settings: Mapping[str, Any], steps: int = 300) -> float:
-    """``space.step`` (with the backend's support-friction callback) on its own model."""
-    import importlib
-
-    run_cls = None
-    for mod in (cls.__module__, "pushpose.engines.pymunk.model", "pushpose.engines.pymunk_backend"):
-        try:
-            run_cls = getattr(importlib.import_module(mod), "_Run", None)
-        except ImportError:
-            continue
-        if run_cls is not None:
-            break
-    if run_cls is None:
-        raise RuntimeError("no _Run model class found next to the pymunk backend")
-    run = run_cls(scenario, cls.resolve_settings(settings, where="settings", file=None))
-    run.fbody.velocity = (0.0, 0.1)
-    for _ in range(20):
-        run.space.step(run.dt)
-    start = time.process_time()
-    for _ in range(steps):
-        run.space.step(run.dt)
-    return (time.process_time() - start) / steps
-
-
-#: Raw-step timers for backends that have no ``raw_step_seconds`` of their own.
-RAW_STEP_ADAPTORS: dict[str, Callable[..., float]] = {"mujoco": _mujoco_raw, "pymunk": _pymunk_raw}
+#: Runs of the push and of the raw steps whose minimum each side of the overhead takes.
+OVERHEAD_REPEATS = 2
 
 
 def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
-    """One push's wall time, its steps and the raw step time of the same model."""
+    """One push's CPU time (s), its steps, the raw step CPU time (s) of the same model from
+    the backend's ``raw_step_seconds`` and their ratio; each side the minimum of
+    :data:`OVERHEAD_REPEATS` runs."""
     from pushpose.registry import get_backend
 
     cls = get_backend(recipe.engine)
     settings = dict(recipe.settings)
     out: dict[str, Any] = {"overhead": math.nan, "raw_step_s": math.nan, "steps": math.nan, "cpu_s": math.nan}
-    sim = cls(**settings)
-    try:  # the backend's own push (``_simulate``, the PushSimulator contract): CPU seconds
-        cpu0 = time.process_time()
-        traj = sim._simulate(scenario, sim.settings_for(scenario))
-        cpu = time.process_time() - cpu0
-    except Exception as exc:  # a failed push is a figure we cannot give, not a crash
-        out["note"] = f"push failed: {type(exc).__name__}: {exc}"
+    if not hasattr(cls, "raw_step_seconds"):
+        out["note"] = "the backend has no raw_step_seconds"
         return out
+    sim = cls(**settings)
+    cpus = []
+    for _ in range(OVERHEAD_REPEATS):
+        try:  # the backend's own push (``_simulate``, the PushSimulator contract): CPU seconds
+            cpu0 = time.process_time()
+            traj = sim._simulate(scenario, sim.settings_for(scenario))
+            cpus.append(time.process_time() - cpu0)
+        except Exception as exc:  # a failed push is a figure we cannot give, not a crash
+            out["note"] = f"push failed: {type(exc).__name__}: {exc}"
+            return out
+    cpu = min(cpus)
     steps = traj.meta.get("steps")
     out.update(cpu_s=cpu, steps=steps, cpu_per_push_s=cpu / scenario.duration)
-    try:
-        if hasattr(cls, "raw_step_seconds"):
-            raw = float(cls.raw_step_seconds(scenario, **settings))
-        elif recipe.engine in RAW_STEP_ADAPTORS:
-            raw = float(RAW_STEP_ADAPTORS[recipe.engine](cls, scenario, settings))
-        else:
-            out["note"] = "the backend has no raw_step_seconds"
-            return out
-    except Exception as exc:
-        out["note"] = f"raw step not measured: {type(exc).__name__}: {exc}"
-        return out
-    out["raw_step_s"] = raw
-    if steps:
-        out["overhead"] = cpu / (float(steps) * raw)
-    else:
+    if not steps:
         out["note"] = "the backend reports no step count (meta['steps'])"
+        return out
+    raw = min(float(cls.raw_step_seconds(scenario, **settings)) for _ in range(OVERHEAD_REPEATS))
+    out["raw_step_s"] = raw
+    out["overhead"] = cpu / (float(steps) * raw)
     return out
 
 
@@ -418,6 +316,7 @@ def run_scorecard(
     cache: str | Path | None = None,
     docs: str | Path | None = None,
     recipe_samples: int | None = None,
+    default_samples: Mapping[str, int] | None = None,
     workers: int | None = None,
     progress: bool = True,
     command: str = "",
@@ -425,7 +324,10 @@ def run_scorecard(
     """Measure the scorecard and write ``scorecard.json`` and ``scorecard.md`` (and the docs block).
 
     ``engines``: backends to score (default: every available one but ``analytic``);
-    ``recipe_samples`` replaces the per-sweep sample count of the non-default recipes.
+    ``recipe_samples`` replaces the per-sweep sample count of the non-default recipes;
+    ``default_samples`` maps an engine to the per-sweep sample count of its default recipe
+    (evenly spaced, as the other recipes'; default every sample), for an engine too slow
+    for every sample in the time at hand — the table names the engines so cut.
     Returns the JSON document. Raises :class:`ScenarioError` for an unknown or unavailable
     engine and a docs file without the markers.
     """
@@ -444,6 +346,12 @@ def run_scorecard(
         if e == "analytic":
             raise ScenarioError("analytic is the reference, not an engine to score", key="--engine")
         get_backend(e)  # unknown -> ScenarioError, not installed -> BackendUnavailable
+    cut = dict(default_samples or {})
+    for e, k in cut.items():
+        if e not in engines:
+            raise ScenarioError(f"'{e}' is not an engine being scored", key="--default-samples")
+        if int(k) < 1:
+            raise ScenarioError(f"'{e}={k}' must be at least 1 sample", key="--default-samples")
     docs_path = Path(docs) if docs is not None else None
     if docs_path is not None:
         text = docs_path.read_text() if docs_path.exists() else ""
@@ -460,7 +368,15 @@ def run_scorecard(
 
     # accuracy: the defaults on every sample (one run for all engines), the rest on a subset
     base = [_subsample(sc, opts["default_samples"]) for sc in scenarios]
-    metrics, skipped = _run(base, engines, cache_dir / "defaults", workers, progress)
+    whole = [e for e in engines if e not in cut]
+    metrics, skipped = (
+        _run(base, whole, cache_dir / "defaults", workers, progress) if whole else (pd.DataFrame(), [])
+    )
+    for e, k in cut.items():  # its own folder: the reference's files are indexed per sample
+        scs = [_subsample(sc, int(k)) for sc in base]
+        m_e, skip_e = _run(scs, [e], cache_dir / f"defaults-{e}-{int(k)}", workers, progress)
+        metrics = pd.concat([metrics, m_e[m_e["backend"] == e]], ignore_index=True)
+        skipped = [*skipped, *skip_e]
     rows: list[dict[str, Any]] = []
     for e in engines:
         for r in recipes[e]:
@@ -501,8 +417,10 @@ def run_scorecard(
         "sweeps": [sc.name for sc in scenarios],
         "default_samples": opts["default_samples"],
         "recipe_samples": k_recipe,
+        "default_samples_by_engine": {e: int(k) for e, k in cut.items()},
         "skipped": [{"scenario": n, "backend": b, "reason": why} for n, b, why in skipped],
         "overhead_probe": {"scenario": probe.name, "s0_m": 0.05},
+        "overhead_repeats": OVERHEAD_REPEATS,
         "rows": rows,
     }
     md = markdown(doc)
@@ -547,10 +465,17 @@ def markdown(doc: Mapping[str, Any]) -> str:
             if doc["default_samples"] is None
             else f"{doc['default_samples']} samples per sweep"
         )
-        + f", the others on {doc['recipe_samples']} evenly spaced samples per sweep. "
+        + "".join(
+            f" (but {e}: {k} evenly spaced samples per sweep, to fit the time)"
+            for e, k in doc.get("default_samples_by_engine", {}).items()
+        )
+        + f", the others on {doc['recipe_samples']} evenly spaced samples per sweep; "
+        "the failed column's denominator is the pushes each row ran. "
         "Order: error ∝ N^-p (vs analytic) and ∝ dt^q (vs the finest dt), default recipe, "
         f"Figure 5 samples. Overhead: CPU time of one push ({doc['overhead_probe']['scenario']}, "
-        f"s0 = {doc['overhead_probe']['s0_m']} m) ÷ (steps × CPU time of a raw engine step).",
+        f"s0 = {doc['overhead_probe']['s0_m']} m) ÷ (steps × CPU time of a raw engine step, "
+        "the backend's `raw_step_seconds` on the same model), each the minimum of "
+        f"{doc.get('overhead_repeats', 1)} runs.",
         "",
         "| engine | recipe | settings | worst max \\|Δu\\| | median max \\|Δu\\| | worst \\|Δθ_end\\| "
         "| worst centroid | failed | p (N) | q (dt) | wall / 1 s push | CPU / 1 s push | overhead |",

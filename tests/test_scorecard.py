@@ -65,6 +65,28 @@ def test_rows_per_recipe_with_every_column(quick):
     assert conv["order_N"] == pytest.approx(-slope)
 
 
+def test_overhead_is_at_least_one(quick):
+    # oracle: the push runs meta['steps'] engine steps of the model raw_step_seconds times,
+    # plus read-out and checks, so its CPU time is at least steps x raw step time. The old
+    # timer, which guessed the backend's modules and timed another model, gave 0.34 here.
+    _, _, doc = quick
+    for r in doc["rows"]:
+        assert r["overhead"]["overhead"] >= 1.0, (r["recipe"], r["overhead"])
+
+
+def test_every_engine_times_its_own_raw_step():
+    # one mechanism: each engine class carries raw_step_seconds and its scorecard recipes
+    from pushpose.registry import get_backend, list_backends
+
+    engines = [b.name for b in list_backends() if b.available and b.name != "analytic"]
+    assert {"pymunk", "mujoco"} <= set(engines)
+    for e in engines:
+        cls = get_backend(e)
+        assert callable(getattr(cls, "raw_step_seconds", None)), e
+        assert sc_mod.recipes_for(e)[0].role == "default"
+        assert {"best", "naive"} <= {r.role for r in sc_mod.recipes_for(e)}, e
+
+
 def test_accuracy_is_the_runner_metrics(quick):
     out, _, doc = quick
     from pushpose.scenario import load_scenario
@@ -90,6 +112,12 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     assert main(["scorecard", "--out", str(tmp_path / "a"), "--engine", "nosuch", "--quick"]) == 2
     assert "unknown backend 'nosuch'" in capsys.readouterr().err
     assert main(["scorecard", "--out", str(tmp_path / "b"), "--engine", "analytic", "--quick"]) == 2
+    bad = ["scorecard", "--out", str(tmp_path / "e"), "--engine", "pymunk", "--quick", "--default-samples"]
+    assert main([*bad, "pymunk=0"]) == 2
+    assert "ENGINE=K" in capsys.readouterr().err
+    assert main([*bad, "mujoco=2"]) == 2
+    assert "'mujoco' is not an engine being scored" in capsys.readouterr().err
+    assert not (tmp_path / "e" / "scorecard.json").exists()
     no_marks = tmp_path / "d.md"
     no_marks.write_text("# nothing\n")
     with pytest.raises(ScenarioError, match="scorecard:begin"):

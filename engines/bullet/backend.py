@@ -23,6 +23,13 @@ class BulletSimulator(EngineSimulator):
 
     name = "bullet"
     settings = (*SETTINGS, REFERENCE_CHECK)
+    #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
+    scorecard_recipes = (
+        ("default", "default", {}, "feet on x, y, z slides, cone friction, N = 36, dt = 1 ms"),
+        ("best", "best", {"dt": 5e-4}, "feet, N = 36 (Bullet's link cap), dt = 0.5 ms"),
+        ("feet_z", "naive", {"support": "feet_z"}, "feet on z slides only (biased friction direction)"),
+        ("box", "naive", {"support": "box"}, "one prism on the ground, pyramid friction"),
+    )
 
     @classmethod
     def version(cls) -> str:
@@ -49,6 +56,15 @@ class BulletSimulator(EngineSimulator):
         if scenario.finger.shape != "disc":
             return "the bullet backend models disc fingers only"
         return None
+
+    @classmethod
+    def raw_step_seconds(cls, scenario: Scenario, steps: int = 300, **overrides: Any) -> float:
+        """CPU time (s) of one bare ``stepSimulation`` (with the finger's drive) on the push
+        model of ``scenario`` with these settings
+        (see :mod:`pushpose.engines.bullet.timing`), the denominator of the overhead."""
+        from .timing import raw_step_seconds
+
+        return raw_step_seconds(scenario, cls(**overrides).settings_for(scenario), steps)
 
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
         obj = make_object(scenario.object, file=scenario.source)

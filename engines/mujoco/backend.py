@@ -25,6 +25,12 @@ class MujocoSimulator(EngineSimulator):
 
     name = "mujoco"
     settings = (*SETTINGS, REFERENCE_CHECK)
+    #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
+    scorecard_recipes = (
+        ("default", "default", {}, "feet, N = 256"),
+        ("best", "best", {"support_points": 1024}, "feet, N = 1024"),
+        ("naive", "naive", {"support": "spheres"}, "spheres rigid on the object"),
+    )
 
     @classmethod
     def version(cls) -> str:
@@ -43,6 +49,14 @@ class MujocoSimulator(EngineSimulator):
         if scenario.finger.shape not in ("disc", "ellipse"):
             return "the mujoco backend models disc and ellipse fingers only"
         return None
+
+    @classmethod
+    def raw_step_seconds(cls, scenario: Scenario, steps: int = 300, **overrides: Any) -> float:
+        """CPU time (s) of one bare ``mj_step`` on the push model of ``scenario`` with these
+        settings (see :mod:`pushpose.engines.mujoco.timing`), the denominator of the overhead."""
+        from .timing import raw_step_seconds
+
+        return raw_step_seconds(scenario, cls(**overrides).settings_for(scenario), steps)
 
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
         obj = make_object(scenario.object, file=scenario.source)

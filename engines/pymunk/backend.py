@@ -22,6 +22,12 @@ class PymunkSimulator(EngineSimulator):
     """
 
     name = "pymunk"
+    #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
+    scorecard_recipes = (
+        ("default", "default", {}, "implicit support friction, N = 1024"),
+        ("best", "best", {"support_points": 4096}, "implicit, N = 4096"),
+        ("naive", "naive", {"support": "pivots", "support_points": 256}, "pivot joints"),
+    )
     settings = (
         Setting("dt", 5e-4, "s", "time step (rounded down so it divides the output interval)", minimum=1e-7),
         Setting(
@@ -113,6 +119,15 @@ class PymunkSimulator(EngineSimulator):
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             return "the pymunk backend needs a push duration that is a whole number of output.dt"
         return None
+
+    @classmethod
+    def raw_step_seconds(cls, scenario: Scenario, steps: int = 300, **overrides: Any) -> float:
+        """CPU time (s) of one bare ``Space.step`` (with its support-friction callback) on the
+        push model of ``scenario`` with these settings
+        (see :mod:`pushpose.engines.pymunk.timing`), the denominator of the overhead."""
+        from .timing import raw_step_seconds
+
+        return raw_step_seconds(scenario, cls(**overrides).settings_for(scenario), steps)
 
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
         return PushRun(scenario, settings).run()

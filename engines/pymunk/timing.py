@@ -1,0 +1,32 @@
+"""Raw step time of the pymunk push model: ``Space.step`` alone, the overhead's denominator."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from pushpose.scenario import Scenario
+
+from .stepping import PushRun
+
+__all__ = ["raw_step_seconds"]
+
+
+def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int) -> float:
+    """Mean process CPU time (s) of one ``Space.step`` on the push model of ``sc`` with the
+    full settings ``st``, over the push's first ``steps`` steps (at most the push's), the
+    finger's body velocity set to reach its path as in a push. The object's velocity
+    callback, which solves the support friction, is part of that model's step."""
+    run = PushRun(sc, st)
+    space, dt = run.space, run.dt
+    steps = min(steps, run.n_steps)
+    fb = run.fbody
+    start = time.process_time()
+    for k in range(1, steps + 1):
+        run.k = k
+        fb.velocity = tuple((run.P[k] - np.asarray(fb.position)) / dt)
+        space.step(dt)
+    return (time.process_time() - start) / steps
