@@ -126,8 +126,12 @@ def bundled_sweeps() -> list[Path]:
 
 
 def _subsample(sc: Scenario, k: int | None) -> Scenario:
-    if sc.sweep is None or k is None or k >= len(sc.sweep.values):
+    """``sc`` with ``k`` evenly spaced values of its sweep (every value if ``k`` is None), as
+    an explicit tuple (a key part the fingerprint reads value by value)."""
+    if sc.sweep is None:
         return sc
+    if k is None or k >= len(sc.sweep.values):
+        return dataclasses.replace(sc, sweep=Sweep(sc.sweep.parameter, tuple(sc.sweep.values)))
     # evenly spaced, without the sweep's two ends (often a vertex, hence sensitive)
     idx = np.unique(np.round(np.linspace(0, len(sc.sweep.values) - 1, k + 2)).astype(int)[1:-1])
     return dataclasses.replace(sc, sweep=Sweep(sc.sweep.parameter, tuple(sc.sweep.values[i] for i in idx)))
