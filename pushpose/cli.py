@@ -287,7 +287,7 @@ def _checked_metrics(table, path: Path):
         "sensitive",
         "status",
         *GATED,
-        *(f"tolerance_{m}" for m in GATED),
+        *GATED.values(),
     }
     missing = sorted(need - set(table.columns))
     if missing:

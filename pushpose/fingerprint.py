@@ -169,5 +169,7 @@ def engine_identity(name: str) -> dict[str, str]:
 
 
 def scenario_identity(sc: Any) -> dict[str, Any]:
-    """The scenario's content as a key part; its file path is left out (content counts)."""
-    return _canonical(asdict(sc) | {"source": None})
+    """The scenario's content as a key part, for one push: its file path is left out (content
+    counts), and so is its ``[sweep]`` (a sample carries its swept value in its own fields; the
+    sweep it came from does not change its push, and a key stays O(1) in the sweep's size)."""
+    return _canonical(asdict(sc) | {"source": None, "sweep": None})

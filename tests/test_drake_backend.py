@@ -48,16 +48,16 @@ def errors(sc: pushpose.Scenario, **settings):
 def test_registered_lazily_with_the_install_hint(monkeypatch):
     from pushpose import registry
 
-    assert registry._BUILTIN["drake"] == (
+    assert registry._OPTIONAL["drake"] == (
         "pushpose.engines.drake.backend:DrakeSimulator",
-        "pip install pushpose[drake]",
+        "pip install 'pushpose[drake]'",
     )
     # without pydrake the backend is listed unavailable with the hint, and nothing else breaks
     monkeypatch.setitem(sys.modules, "pydrake", None)
     for mod in [m for m in sys.modules if m.startswith("pushpose.engines.drake.")]:
         monkeypatch.delitem(sys.modules, mod)
     monkeypatch.setattr(registry, "_CACHE", {})
-    with pytest.raises(BackendUnavailable, match=r"pip install pushpose\[drake\]"):
+    with pytest.raises(BackendUnavailable, match=r"pip install 'pushpose\[drake\]'"):
         get_backend("drake")
     info = {b.name: b for b in registry.list_backends()}
     assert not info["drake"].available and "pushpose[drake]" in info["drake"].error

@@ -102,11 +102,6 @@ def test_unknown_rows_and_settings_are_refused(row, needle):
         parse_row(row)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 11: the sensing scan misses a root between its last point and a vertex; "
-    "remove this mark when the scan brackets roots up to each vertex",
-)
 def test_noise_free_start_next_to_a_vertex_is_found():
     """Seed 0, ellipse-polygon test 101 (from the committed full run): s0 1.2 mm before the
     last vertex, beyond the last scan point of its edge; noise-free, same model, so the true
