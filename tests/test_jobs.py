@@ -135,6 +135,7 @@ def test_run_on_a_dask_cluster_gives_the_local_metrics(cluster, tmp_path):
     assert "0 pushes computed, 6 reused" in again.stderr, again.stderr
 
 
+@pytest.mark.slow  # minutes: fresh workers build tables and compile (CI runs it: .ci/run)
 def test_experiment_quick_on_a_dask_cluster_gives_the_local_table(cluster, tmp_path):
     env = _env(PUSHPOSE_CACHE=str(tmp_path / "cache"))  # the sensing table is built once
     common = (
@@ -234,6 +235,7 @@ def _install_copy(dest: Path) -> Path:
     return pkg
 
 
+@pytest.mark.slow  # minutes: fresh workers build tables and compile (CI runs it: .ci/run)
 def test_an_edit_of_a_kernels_callee_is_recomputed_not_reused(tmp_path):
     """Edit analytic/friction.py (called by the compiled integrator, whose own file does not
     change) in a temporary install: the next run misses the push cache and runs the new
