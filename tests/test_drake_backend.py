@@ -188,3 +188,12 @@ def test_time_step_divides_the_output_interval():
     assert traj.meta["dt_min_s"] == pytest.approx(2.5e-3)
     assert traj.meta["steps"] == 40 + 400
     assert err["u_max_deg"] < 0.15
+
+
+def test_recipe_names_the_support_and_contact_model():
+    from pushpose.engines.drake.backend import DrakeSimulator
+
+    assert DrakeSimulator().recipe().startswith("Drake feet (")
+    assert ", lagged contact, N = 36, " in DrakeSimulator().recipe()
+    assert DrakeSimulator(support="spheres").recipe().startswith("naive: ")
+    assert "tamsi contact" in DrakeSimulator(contact_approximation="tamsi").recipe()

@@ -200,6 +200,19 @@ class DrakeSimulator(EngineSimulator):
     def version(cls) -> str:
         return _drake_version()
 
+    def recipe(self) -> str:
+        """One line naming the modelling recipe these settings give (the constructor's)."""
+        st = self._overrides
+        support = {
+            "feet": "Drake feet (each support sphere on its own vertical prismatic joint)",
+            "hydroelastic": "Drake hydroelastic plate on a compliant half-space",
+            "spheres": "naive: Drake spheres welded to one free body",
+        }[st["support"]]
+        return (
+            f"{support}, {st['contact_approximation']} contact, "
+            f"N = {st['support_points']}, dt = {st['dt']:g} s"
+        )
+
     def unsupported(self, scenario: Scenario) -> str | tuple[str, str] | None:
         if scenario.finger.shape not in ("disc", "ellipse"):
             return "the drake backend models disc and ellipse fingers only"
