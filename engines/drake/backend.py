@@ -33,10 +33,11 @@ import pydrake
 from numpy.typing import NDArray
 
 from pushpose.engines.common import EngineSimulator
+from pushpose.engines.contact_rows import ContactRows
 from pushpose.engines.drake.model import DrakeModel, build_model
 from pushpose.engines.drake.settings import BODY_Z, SETTINGS
 from pushpose.errors import BackendError
-from pushpose.geometry import ObjectShape, PolygonShape, initial_pose, make_finger, make_object
+from pushpose.geometry import ObjectShape, initial_pose, make_finger, make_object
 from pushpose.motion import FingerMotion
 from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
@@ -261,7 +262,7 @@ class DrakeSimulator(EngineSimulator):
         return (time.process_time() - start) / steps
 
 
-class _PushRun:
+class _PushRun(ContactRows):
     """One push on a built model: stepping, read-out and failure checks."""
 
     def __init__(self, pm: DrakeModel, scenario: Scenario, obj: ObjectShape, settings: Mapping[str, Any]):
@@ -273,17 +274,6 @@ class _PushRun:
         self.mu_c = float(scenario.contact.mu)
         plant = pm.plant
         self.obj_body = plant.GetBodyByName("object").index()
-
-    def feature(self, s: float, p_body: Array) -> tuple[str, str]:
-        """Contact mode at boundary point ``p_body`` (parameter ``s``) and its event label."""
-        if not isinstance(self.obj, PolygonShape):
-            mode = self.obj.mode_at(s)
-            return mode, mode
-        dist = np.linalg.norm(self.obj.vertices - p_body, axis=1)
-        k = int(np.argmin(dist))
-        if dist[k] <= self.vtol:
-            return "vertex", f"vertex {k}"
-        return "edge", f"edge {self.obj.edge_of(s)}"
 
     def finger_contact(self) -> tuple[int, Array, float, float, float]:
         """The finger-wall point contacts of the step being evaluated: (count, mean contact
@@ -457,31 +447,4 @@ class _PushRun:
                 mode = self.friction_prev
             r["finger_contact"][i] = mode
             self.friction_prev = mode
-        if i == 0:  # the initial state, as the scenario defines it
-            s0 = sc.start.s0
-            r["u"][i], r["s"][i] = sc.start.u0, s0
-            r["contact"][i], self.label_prev = self.feature(s0, self.obj.point(s0))
-            self.mode_prev = r["contact"][i]
-            return
-        if cnt == 0:
-            r["contact"][i] = "none"
-            if self.mode_prev != "none":
-                self.events.append(Event(t, "contact_lost", f"{self.label_prev} -> none"))
-            self.mode_prev = "none"
-            return
-        u = float(self.finger.u_of_point(pos[:2] - fpos))
-        u = self.u_prev + math.remainder(u - self.u_prev, 2 * math.pi)
-        self.u_prev = u
-        c, s_ = math.cos(th), math.sin(th)
-        dx, dy = pos[0] - x, pos[1] - y
-        p_body = np.array([c * dx + s_ * dy, -s_ * dx + c * dy])
-        s_val = float(self.obj.s_of_point(p_body))
-        mode, label = self.feature(s_val, p_body)
-        r["u"][i] = math.degrees(u)
-        r["s"][i] = s_val
-        r["contact"][i] = mode
-        if self.mode_prev == "none":
-            self.events.append(Event(t, "recontact", f"none -> {label}"))
-        elif self.mode_prev != mode:
-            self.events.append(Event(t, f"{self.mode_prev}_to_{mode}", f"{self.label_prev} -> {label}"))
-        self.mode_prev, self.label_prev = mode, label
+        self.label_row(r, i, t, sc, cnt, pos, fpos, (x, y, th))

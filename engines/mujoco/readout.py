@@ -14,8 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from pushpose.geometry import PolygonShape
-from pushpose.trajectory import Event
+from pushpose.engines.contact_rows import ContactRows
 
 from .settings import SLIDE_RATIO
 
@@ -26,7 +25,7 @@ _NO_POINT = np.zeros(3)
 _NO_POINT.flags.writeable = False
 
 
-class PushReadout:
+class PushReadout(ContactRows):
     """The read-out half of a push run (mixed into :class:`~.stepping.PushRun`).
 
     Expects ``pm``, ``m``, ``d``, ``scenario``, ``obj``, ``finger``, ``rows``, ``f6``,
@@ -70,21 +69,6 @@ class PushReadout:
         pos = d.contact.pos[sel].mean(axis=0) if position else _NO_POINT
         return len(sel), pos, normal, tangential, float(d.contact.dist[sel].min())
 
-    def feature(self, s: float, p_body: Array) -> tuple[str, str]:
-        """Contact mode at boundary point ``p_body`` (parameter ``s``) and a label for events.
-
-        A polygon contact within ``vertex_tolerance`` of a vertex is ``"vertex"``, else
-        ``"edge"``; labels name the vertex or edge index (``"vertex 1"``, ``"edge 0"``).
-        """
-        if not isinstance(self.obj, PolygonShape):
-            mode = self.obj.mode_at(s)
-            return mode, mode
-        dist = np.linalg.norm(self.obj.vertices - p_body, axis=1)
-        k = int(np.argmin(dist))
-        if dist[k] <= self.vtol:
-            return "vertex", f"vertex {k}"
-        return "edge", f"edge {self.obj.edge_of(s)}"
-
     def record(self, i: int, t: float) -> None:
         """Fill output row ``i`` (time ``t``) from the current state, after an ``mj_forward``.
 
@@ -108,34 +92,7 @@ class PushReadout:
         r["normal_force"][i] = force if cnt else 0.0
         if self.mu_c > 0:
             self.record_friction(i, cnt, force, tangential)
-        if i == 0:  # the initial state, as the scenario defines it
-            s0 = sc.start.s0
-            r["u"][i], r["s"][i] = sc.start.u0, s0
-            r["contact"][i], self.label_prev = self.feature(s0, self.obj.point(s0))
-            self.mode_prev = r["contact"][i]
-            return
-        if cnt == 0:
-            r["contact"][i] = "none"
-            if self.mode_prev != "none":
-                self.events.append(Event(t, "contact_lost", f"{self.label_prev} -> none"))
-            self.mode_prev = "none"
-            return
-        u = float(self.finger.u_of_point(pos[:2] - fpos))
-        u = self.u_prev + math.remainder(u - self.u_prev, 2 * math.pi)
-        self.u_prev = u
-        c, s_ = math.cos(th), math.sin(th)
-        dx, dy = pos[0] - x, pos[1] - y
-        p_body = np.array([c * dx + s_ * dy, -s_ * dx + c * dy])
-        s_val = float(self.obj.s_of_point(p_body))
-        mode, label = self.feature(s_val, p_body)
-        r["u"][i] = math.degrees(u)
-        r["s"][i] = s_val
-        r["contact"][i] = mode
-        if self.mode_prev == "none":
-            self.events.append(Event(t, "recontact", f"none -> {label}"))
-        elif self.mode_prev != mode:
-            self.events.append(Event(t, f"{self.mode_prev}_to_{mode}", f"{self.label_prev} -> {label}"))
-        self.mode_prev, self.label_prev = mode, label
+        self.label_row(r, i, t, sc, cnt, pos, fpos, (x, y, th))
 
     def record_friction(self, i: int, cnt: int, normal: float, tangential: float) -> None:
         """The finger-contact friction columns of row ``i`` (``contact.mu > 0`` only).
