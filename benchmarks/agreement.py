@@ -24,6 +24,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from pushpose.provenance import checkout_commit
+
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "agreement" / "summary.json"
 
@@ -38,23 +40,6 @@ SCENARIOS = [
     "ellipse-ellipse",
 ]
 ENGINES = ["mujoco", "pymunk"]
-
-
-def _commit() -> str:
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        )
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
 
 
 def _num(x: float) -> float | None:
@@ -114,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         print(f"agreement: unknown scenario(s) {', '.join(unknown)}", file=sys.stderr)
         return 2
-    commit = _commit()  # the code that runs, before anything can change it
+    commit = checkout_commit(ROOT)  # the code that runs, before anything can change it
     command = "python benchmarks/agreement.py"
     if args.run_dir:
         command += f" --from {args.run_dir}"

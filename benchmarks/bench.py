@@ -39,6 +39,8 @@ from typing import Any
 
 import numpy as np
 
+from pushpose.provenance import checkout_commit
+
 ROOT = Path(__file__).resolve().parents[1]
 OUT_DIR = ROOT / "reports" / "bench"
 OUT = OUT_DIR / "results.json"
@@ -522,23 +524,6 @@ def _table1_full():
 # ---------------------------------------------------------------- driver
 
 
-def _commit() -> str:
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        )
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
-
-
 def ratios(results: dict[str, dict]) -> dict[str, float]:
     med = {k: v["median_s"] for k, v in results.items()}
     pairs = {
@@ -570,7 +555,7 @@ def main(argv: list[str] | None = None) -> int:
     names = [n for n in names if n not in args.skip and not (args.no_table1 and n.startswith("table1"))]
 
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
-    commit = _commit()  # the code that runs, before anything can change it
+    commit = checkout_commit(ROOT)  # the code that runs, before anything can change it
     load0 = os.getloadavg()[0]
     results: dict[str, dict] = {}
     for name in names:

@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
 import time
 from collections import Counter
 from collections.abc import Sequence
@@ -42,6 +41,7 @@ from pushpose.atomic import atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
 from pushpose.fingerprint import fingerprint
 from pushpose.jobs import Job, JsonLines, run_jobs
+from pushpose.provenance import checkout_commit
 
 if TYPE_CHECKING:
     from pushpose.analytic.model import PushModel
@@ -361,26 +361,6 @@ def rejection_reasons(
     return out
 
 
-def _commit() -> str:
-    """The checkout's commit, with ``-dirty`` when tracked files differ from it
-    (``unknown`` outside a git checkout)."""
-    here = Path(__file__).resolve().parent
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=here,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head + ("-dirty" if dirty else "")
-
-
 def _command(out: Path, seed: int, counts: dict[str, int]) -> str:
     """The ``pushpose table1`` command that reruns these rows (workers do not change
     results)."""
@@ -490,7 +470,7 @@ def run_table1(
     counts = counts or default_counts()
     for row in counts:
         parse_row(row)
-    commit = _commit()  # the code that runs, before anything can change it
+    commit = checkout_commit(Path(__file__).resolve().parent)  # before anything can change it
     out = output_folder(out, "results")
     jobs = {
         (row, i): Job(
