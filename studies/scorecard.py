@@ -62,6 +62,7 @@ import pandas as pd
 
 from pushpose.atomic import atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
+from pushpose.provenance import checkout_commit
 from pushpose.scenario import Scenario, Sweep, load_scenario
 
 __all__ = [
@@ -363,6 +364,7 @@ def run_scorecard(
             raise ScenarioError(f"no '{MARK_BEGIN}' ... '{MARK_END}' block to replace", file=str(docs_path))
 
     started = time.perf_counter()
+    commit = checkout_commit()  # the code that runs, before anything can change it
     paths = bundled_sweeps()
     scenarios = [load_scenario(p) for p in paths]
     if quick:
@@ -414,6 +416,7 @@ def run_scorecard(
     versions = {e: get_backend(e).version() for e in engines}
     doc = {
         "command": command,
+        "commit": commit,
         "finished": datetime.now(UTC).isoformat(timespec="seconds"),
         "elapsed_s": time.perf_counter() - started,
         "quick": quick,
@@ -460,6 +463,7 @@ def markdown(doc: Mapping[str, Any]) -> str:
     lines = [
         f"Scorecard made by `{doc['command'] or 'pushpose scorecard'}` ({doc['finished']}"
         + (", quick" if doc["quick"] else "")
+        + (f"; commit `{doc['commit']}`" if doc.get("commit") else "")
         + f"; {', '.join(f'{k} {v}' for k, v in doc['versions'].items())}).",
         "",
         "Errors against the analytic backend over the non-sensitive samples of the sweeps "
