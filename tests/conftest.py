@@ -13,6 +13,26 @@ from pushpose.scenario import Scenario
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 
+# a small valid scenario file (a triangle pushed for 0.5 s) for tests that edit its text
+BASE_TOML = """
+name = "case"
+[object]
+shape = "polygon"
+vertices = [[0.0, 0.0], [0.10, 0.0], [0.03, 0.08]]
+mass = 0.1
+[finger]
+shape = "disc"
+radius = 0.01
+[plane]
+mu = 0.3
+[start]
+s0 = 0.05
+u0 = 90.0
+[motion]
+acceleration = [0.0, 0.1]
+duration = 0.5
+"""
+
 
 def bundled(name: str) -> Scenario:
     """A bundled scenario by file stem, e.g. ``bundled("hexagon")``."""

@@ -11,29 +11,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import BASE_TOML as BASE
 from conftest import SCENARIOS
 
 from pushpose.cli import main
 from pushpose.trajectory import CSV_COLUMNS
-
-BASE = """
-name = "case"
-[object]
-shape = "polygon"
-vertices = [[0.0, 0.0], [0.10, 0.0], [0.03, 0.08]]
-mass = 0.1
-[finger]
-shape = "disc"
-radius = 0.01
-[plane]
-mu = 0.3
-[start]
-s0 = 0.05
-u0 = 90.0
-[motion]
-acceleration = [0.0, 0.1]
-duration = 0.5
-"""
 
 
 def _write(tmp_path: Path, text: str, name: str = "case.toml") -> Path:

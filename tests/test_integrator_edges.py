@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import BASE_TOML as BASE
 from conftest import SCENARIOS
 
 import pushpose
@@ -28,25 +29,6 @@ from pushpose.analytic.solve import solve_push
 from pushpose.cli import main
 from pushpose.geometry import PolygonShape
 from pushpose.scenario import MotionSegment, ObjectSpec, StartSpec
-
-BASE = """
-name = "case"
-[object]
-shape = "polygon"
-vertices = [[0.0, 0.0], [0.10, 0.0], [0.03, 0.08]]
-mass = 0.1
-[finger]
-shape = "disc"
-radius = 0.01
-[plane]
-mu = 0.3
-[start]
-s0 = 0.05
-u0 = 90.0
-[motion]
-acceleration = [0.0, 0.1]
-duration = 0.5
-"""
 
 
 def _triangle():
