@@ -76,13 +76,14 @@ def test_bad_setting_names_the_key():
 
 
 def test_triangle_agrees_with_the_analytic_model_and_tracks_the_finger():
-    # measured 0.021 deg (u and theta), 0.02 mm, finger tracking 3e-12 m
+    # measured 0.023 deg (u and theta), finger tracking 3.5e-8 m (a 10 kg finger whose
+    # velocity is reset every step: the contact force moves it F dt^2 / m per step)
     err, traj = errors(scenario("figure5-triangle", 0.05))
     assert err["u_max_deg"] < 0.06
     assert err["theta_end_deg"] < 0.06
     assert err["position_end_m"] < 1e-4
-    assert traj.meta["tracking_error_max_m"] < 1e-9
-    assert traj.meta["support_points"] == 36
+    assert traj.meta["tracking_error_max_m"] < 1e-7
+    assert traj.meta["support_points"] == 144
 
 
 def test_naive_spheres_are_far_off_where_the_feet_are_not():
@@ -117,9 +118,10 @@ def _settled(sc, **settings):
     return pm, st
 
 
-def test_each_foot_carries_its_own_weight():
+@pytest.mark.parametrize("support", ["pressed", "feet"])
+def test_each_foot_carries_its_own_weight(support):
     sc = scenario("figure5-triangle", 0.05)
-    pm, st = _settled(sc)
+    pm, st = _settled(sc, support=support)
     res = st.contact_results()
     insp = pm.plant.get_geometry_query_input_port().Eval(st.pctx).inspector()
     loads = {}
@@ -186,14 +188,17 @@ def test_time_step_divides_the_output_interval():
     # (measured 0.056 deg at s0 = 0.05)
     err, traj = errors(scenario("figure5-triangle", 0.05), dt=3e-3)
     assert traj.meta["dt_min_s"] == pytest.approx(2.5e-3)
-    assert traj.meta["steps"] == 40 + 400
+    assert traj.meta["steps"] == 400  # pressed feet: no settling steps
+    _, feet = errors(scenario("figure5-triangle", 0.05), dt=3e-3, support="feet", support_points=36)
+    assert feet.meta["steps"] == 40 + 400  # feet settle for 0.1 s first
     assert err["u_max_deg"] < 0.15
 
 
 def test_recipe_names_the_support_and_contact_model():
     from pushpose.engines.drake.backend import DrakeSimulator
 
-    assert DrakeSimulator().recipe().startswith("Drake feet (")
-    assert ", lagged contact, N = 36, " in DrakeSimulator().recipe()
+    assert DrakeSimulator().recipe().startswith("Drake pressed feet (")
+    assert ", lagged contact, N = 144, " in DrakeSimulator().recipe()
+    assert DrakeSimulator(support="feet").recipe().startswith("Drake feet (")
     assert DrakeSimulator(support="spheres").recipe().startswith("naive: ")
     assert "tamsi contact" in DrakeSimulator(contact_approximation="tamsi").recipe()

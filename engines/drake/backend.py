@@ -184,8 +184,14 @@ class DrakeSimulator(EngineSimulator):
     settings = SETTINGS
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
-        ("default", "default", {}, "feet on prismatic joints, 36 Gauss points, lagged"),
-        ("best", "best", {"support_points": 144}, "feet, 144 Gauss points"),
+        ("default", "default", {}, "pressed feet, 144 Gauss points, lagged, 10 kg finger"),
+        ("best", "best", {"support_points": 400}, "pressed feet, 400 Gauss points"),
+        (
+            "feet",
+            "alternative",
+            {"support": "feet", "support_points": 36, "finger_mass": 1e5},
+            "feet on prismatic joints, 36 Gauss points, 1e5 kg finger (the earlier default)",
+        ),
         ("naive", "naive", {"support": "spheres"}, "spheres welded to a free body"),
         (
             "hydroelastic",
@@ -206,6 +212,7 @@ class DrakeSimulator(EngineSimulator):
         st = self._overrides
         support = {
             "feet": "Drake feet (each support sphere on its own vertical prismatic joint)",
+            "pressed": "Drake pressed feet (each support sphere held at the depth that carries its share of the weight)",
             "hydroelastic": "Drake hydroelastic plate on a compliant half-space",
             "spheres": "naive: Drake spheres welded to one free body",
         }[st["support"]]
@@ -220,7 +227,7 @@ class DrakeSimulator(EngineSimulator):
         support = self.settings_for(scenario)["support"]
         obj = make_object(scenario.object, file=scenario.source)
         kind = scenario_pressure(scenario, obj).kind
-        if kind != "uniform" and support != "feet":
+        if kind != "uniform" and support not in ("feet", "pressed"):
             return (
                 "plane.pressure",
                 f"support '{support}' carries a uniform pressure only (use support = 'feet' for a "
@@ -279,15 +286,16 @@ class _PushRun(ContactRows):
         """The finger-wall point contacts of the step being evaluated: (count, mean contact
         point (3,) m, normal force N and tangential force N on the object, max depth m)."""
         res = self.st.contact_results()
-        ids = {self.pm.wall_id, self.pm.finger_id}
+        walls, fid = self.pm.wall_ids, self.pm.finger_id
         count, point, normal, tangential, depth = 0, np.zeros(3), 0.0, 0.0, 0.0
+        points, loads = [], []
         for k in range(res.num_point_pair_contacts()):
             info = res.point_pair_contact_info(k)
             pair = info.point_pair()
-            if {pair.id_A, pair.id_B} != ids:
+            if not ((pair.id_A == fid and pair.id_B in walls) or (pair.id_B == fid and pair.id_A in walls)):
                 continue
             count += 1
-            point += 0.5 * (np.asarray(pair.p_WCa) + np.asarray(pair.p_WCb))
+            points.append(0.5 * (np.asarray(pair.p_WCa) + np.asarray(pair.p_WCb)))
             f = np.asarray(info.contact_force())  # on body B, world frame
             nhat = np.asarray(pair.nhat_BA_W)  # from B into A
             if info.bodyB_index() == self.obj_body:  # B = object: it is pushed along -nhat
@@ -295,10 +303,13 @@ class _PushRun(ContactRows):
             else:
                 f_obj, n = -f, nhat
             normal += float(f_obj @ n)
+            loads.append(max(float(f_obj @ n), 0.0))
             tangential += float(f_obj[1] * n[0] - f_obj[0] * n[1])
             depth = max(depth, float(pair.depth))
-        if count:
-            point /= count
+        if count:  # several pairs (a finger across two wall boxes): the load-weighted point
+            w = np.asarray(loads)
+            w = w / w.sum() if w.sum() > 0 else np.full(count, 1.0 / count)
+            point = w @ np.asarray(points)
         return count, point, normal, tangential, depth
 
     def run(self) -> Trajectory:
@@ -313,8 +324,10 @@ class _PushRun(ContactRows):
             x[pm.z_q] = -min_depth(pm, sc, settings)
         x[fq : fq + 3] = 0.0
         st.set_qv(x)
-        settle(st, float(settings["settle_time"]), dt_req)
-        steps = math.ceil(float(settings["settle_time"]) / dt_req - 1e-9)
+        # pressed feet have no vertical dof: nothing to settle
+        settle_time = 0.0 if pm.support == "pressed" else float(settings["settle_time"])
+        settle(st, settle_time, dt_req)
+        steps = math.ceil(settle_time / dt_req - 1e-9)
 
         t_out = output_grid(sc.duration, sc.output_dt)
         n_out = len(t_out)

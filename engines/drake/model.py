@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydrake.geometry import (
     AddCompliantHydroelasticPropertiesForHalfSpace,
+    Box,
     AddContactMaterial,
     AddRigidHydroelasticProperties,
     CollisionFilterDeclaration,
@@ -70,8 +71,10 @@ from pydrake.systems.framework import DiagramBuilder
 
 from pushpose.engines.drake.meshes import plate_obj, prism_obj
 from pushpose.engines.drake.quadrature import support_rule
+from pushpose.engines.drake.walls import ellipse_boxes, polygon_boxes, vertex_posts
 from pushpose.engines.drake.settings import (
     BODY_Z,
+    WALL_THICKNESS,
     FINGER_HALF,
     PLATE_THICKNESS,
     SUPPORT_RADIUS,
@@ -92,6 +95,12 @@ Array = NDArray[np.float64]
 
 #: Vertical semi-axis of an ellipse's ellipsoid walls, m (``ellipse_walls = "ellipsoid"``).
 ELLIPSOID_HALF = 0.05
+#: A polygon's wall boxes' inward depth, m ("boxes"): thin, so that at an acute vertex they
+#: stop only thickness / tan(alpha) short of it (a sphere's penetration never reaches through:
+#: its centre stays outside, so the nearest point is on the outer face)
+POLYGON_WALL_THICKNESS = 2e-5
+#: Radius of the post that keeps an acute vertex, m (see walls.vertex_posts).
+POST_RADIUS = 1e-6
 #: The object body's own mass with "feet", relative to m (the feet carry the weight).
 BODY_MASS_FRACTION = 1e-6
 
@@ -106,7 +115,8 @@ class DrakeModel:
     vertical joint ("hydroelastic" only, else -1); ``free``: the object is a free body
     ("spheres": ``obj_q`` starts its quaternion (w, x, y, z) and position, ``obj_v`` its
     angular then translational velocity); ``points`` (N, 2) m and ``weights`` (N,) the support
-    points (for "hydroelastic" the base-triangle centroids and areas); ``wall_id``,
+    points (for "hydroelastic" the base-triangle centroids and areas); ``wall_ids``
+    (the walls' geometries: one convex prism or ellipsoid, or one box per edge),
     ``finger_id`` the geometry ids; ``actuation`` the constant actuation vector (may be empty).
     """
 
@@ -121,7 +131,7 @@ class DrakeModel:
     free: bool
     finger_q: int
     finger_v: int
-    wall_id: Any
+    wall_ids: frozenset[Any]
     finger_id: Any
     actuation: Array
     tmpdir: Any = field(default=None, repr=False)
@@ -247,7 +257,22 @@ def build_model(
 
     actuation: list[float] = []
     support_ids: list[Any] = []
-    if support == "feet":
+    if support == "pressed":
+        # no vertical dof: each sphere sits at the depth where Drake's point-contact force
+        # (series stiffness k_sup of the sphere's and the floor's 2 k_sup) is its share of
+        # the weight, so its load m w_i g holds exactly whatever the object does
+        for i, p in enumerate(points):
+            depth = mass * float(weights[i]) * g / k_sup
+            support_ids.append(
+                plant.RegisterCollisionGeometry(
+                    obj,
+                    RigidTransform([p[0], p[1], SUPPORT_RADIUS - depth - BODY_Z]),
+                    Sphere(SUPPORT_RADIUS),
+                    f"foot{i}",
+                    sup_props,
+                )
+            )
+    elif support == "feet":
         for i, p in enumerate(points):
             foot = plant.AddRigidBody(
                 f"foot{i}",
@@ -294,14 +319,44 @@ def build_model(
     # the walls, touched by the finger only
     wall_mu = contact_mu if contact_mu > 0 else 1.0
     wall_props = _props(mu=wall_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
-    if isinstance(shape, EllipseShape) and settings["ellipse_walls"] == "ellipsoid":
+    walls_kind = str(settings["walls"])
+    boxes = walls_kind == "boxes" or (walls_kind == "auto" and isinstance(shape, EllipseShape))
+    wall_ids: list[Any] = []
+    if boxes:
+        if isinstance(shape, EllipseShape):
+            wall_boxes = ellipse_boxes(
+                shape.a, shape.b, int(settings["ellipse_sides"]), WALL_HALF, WALL_THICKNESS
+            )
+        else:
+            wall_boxes = polygon_boxes(outline, WALL_HALF, POLYGON_WALL_THICKNESS)
+            for k, c in enumerate(vertex_posts(outline, POST_RADIUS)):
+                wall_ids.append(
+                    plant.RegisterCollisionGeometry(
+                        obj,
+                        RigidTransform([c[0], c[1], 0.0]),
+                        Cylinder(POST_RADIUS, 2 * WALL_HALF),
+                        f"post{k}",
+                        wall_props,
+                    )
+                )
+        for k, (centre, heading, size) in enumerate(wall_boxes):
+            X_BW = RigidTransform(RotationMatrix.MakeZRotation(heading), centre)
+            wall_ids.append(
+                plant.RegisterCollisionGeometry(
+                    obj, X_BW, Box(*(float(v) for v in size)), f"wall{k}", wall_props
+                )
+            )
+    elif isinstance(shape, EllipseShape) and settings["ellipse_walls"] == "ellipsoid":
         # tall (semi-axis ELLIPSOID_HALF): near the equator, where the finger touches, it is
         # almost an elliptic cylinder, so the penetration query's normal is nearly horizontal
         wall_shape = Ellipsoid(shape.a, shape.b, ELLIPSOID_HALF)
     else:
         wall_outline = engine_outline(shape, int(settings["ellipse_sides"]))
         wall_shape = Convex(str(prism_obj(tmpdir / "walls.obj", wall_outline, -WALL_HALF, WALL_HALF)))
-    wall_id = plant.RegisterCollisionGeometry(obj, RigidTransform(), wall_shape, "walls", wall_props)
+    if not boxes:
+        wall_ids.append(
+            plant.RegisterCollisionGeometry(obj, RigidTransform(), wall_shape, "walls", wall_props)
+        )
 
     finger_id = None
     fjoint = None
@@ -318,7 +373,10 @@ def build_model(
         )
         finger_props = _props(mu=contact_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
         X_FG = RigidTransform(RotationMatrix.MakeZRotation(float(finger.angle)), [0.0, 0.0, 0.0])
-        if isinstance(finger, DiscFinger):
+        if isinstance(finger, DiscFinger) and boxes:
+            # a sphere at wall height: its penetration of a box is Drake's closed form
+            fshape = Sphere(float(finger.radius))
+        elif isinstance(finger, DiscFinger):
             fshape = Cylinder(float(finger.radius), 2 * FINGER_HALF)
         elif isinstance(finger, EllipseFinger):
             # a convex prism of the inscribed polygon (Drake's Ellipsoid against the walls'
@@ -334,12 +392,15 @@ def build_model(
     # the supports touch the floor only: no broad-phase work on support-support pairs
     # (N^2 / 2 of them) nor on supports against the walls or the finger
     supports = GeometrySet(support_ids)
-    others = GeometrySet([wall_id] + ([finger_id] if finger_id is not None else []))
+    walls = GeometrySet(wall_ids)
+    fingers = GeometrySet([finger_id] if finger_id is not None else [])
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration()
         .ExcludeWithin(supports)
-        .ExcludeBetween(supports, others)
-        .ExcludeBetween(GeometrySet([wall_id]), GeometrySet([floor_id]))
+        .ExcludeBetween(supports, walls)
+        .ExcludeBetween(supports, fingers)
+        .ExcludeBetween(walls, GeometrySet([floor_id]))
+        .ExcludeBetween(fingers, GeometrySet([floor_id]))
     )
     plant.Finalize()
     diagram = builder.Build()
@@ -357,7 +418,7 @@ def build_model(
         z_q=z_joint.position_start() if z_joint is not None else -1,
         finger_q=finger_q,
         finger_v=finger_v,
-        wall_id=wall_id,
+        wall_ids=frozenset(wall_ids),
         finger_id=finger_id,
         actuation=np.array(actuation, dtype=float),
         tmpdir=tmp,

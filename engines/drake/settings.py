@@ -8,13 +8,23 @@ from __future__ import annotations
 from pushpose.engines.common import REFERENCE_CHECK
 from pushpose.simulator import Setting
 
-__all__ = ["BODY_Z", "FINGER_HALF", "PLATE_THICKNESS", "SETTINGS", "SUPPORT_RADIUS", "WALL_HALF"]
+__all__ = [
+    "BODY_Z",
+    "FINGER_HALF",
+    "PLATE_THICKNESS",
+    "SETTINGS",
+    "SUPPORT_RADIUS",
+    "WALL_HALF",
+    "WALL_THICKNESS",
+]
 
 # Heights (m): the object's body frame above the floor and the wall prism's half-height about
 # it; the finger is taller than the walls, so it meets them with its side. No tilting dofs:
 # heights do not enter the planar dynamics.
 BODY_Z = 0.02
 WALL_HALF = 0.005
+#: Inward depth of a wall box ("walls" = "boxes"), m: far more than any penetration.
+WALL_THICKNESS = 2e-3
 FINGER_HALF = 0.01
 #: Radius of a support sphere ("feet", "spheres"), m: it only sets where the floor contact is.
 SUPPORT_RADIUS = 1e-3
@@ -31,16 +41,18 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "support",
-        "feet",
+        "pressed",
         "",
-        "support recipe: 'feet' (each support sphere on its own vertical prismatic joint, "
+        "support recipe: 'pressed' (each support sphere fixed to the planar object at the depth "
+        "where Drake's point-contact force is its share of the weight: no vertical dof), 'feet' "
+        "(each support sphere on its own vertical prismatic joint, "
         "point contact), 'hydroelastic' (a rigid plate with a finely triangulated base on a "
         "compliant half-space) or 'spheres' (naive: the spheres welded to one free rigid body)",
-        choices=("feet", "hydroelastic", "spheres"),
+        choices=("feet", "pressed", "hydroelastic", "spheres"),
     ),
     Setting(
         "support_points",
-        36,
+        144,
         "",
         "requested number of support points or base triangles (actual N in meta['support_points'])",
         minimum=1,
@@ -52,6 +64,17 @@ SETTINGS: tuple[Setting, ...] = (
         "where the feet sit: 'midpoint' (one per cell, the MuJoCo backend's points) or 'gauss' "
         "(three per sub-triangle; polar Gauss rule on an ellipse)",
         choices=("midpoint", "gauss"),
+    ),
+    Setting(
+        "walls",
+        "auto",
+        "",
+        "the walls the finger touches: 'auto' ('boxes' for an ellipse, 'convex' for a polygon), "
+        "'convex' (one convex prism, or the ellipsoid of "
+        "ellipse_walls; a disc finger is a cylinder; Drake's penetration query is FCL's portal "
+        "refinement) or 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
+        "a disc finger is a sphere at wall height, whose penetration of a box is in closed form)",
+        choices=("auto", "convex", "boxes"),
     ),
     Setting(
         "ellipse_walls",
@@ -117,12 +140,21 @@ SETTINGS: tuple[Setting, ...] = (
         "thickness of the compliant floor's pressure field ('hydroelastic' only)",
         minimum=1e-9,
     ),
-    Setting("finger_mass", 1e5, "kg", "mass of the velocity-driven finger body", minimum=1e-6),
+    Setting(
+        "finger_mass",
+        10.0,
+        "kg",
+        "mass of the velocity-driven finger body (its velocity is reset every step; a heavier one "
+        "loosens SAP's convergence test, which scales with the momentum: 1e5 kg made the error "
+        "grow as dt shrank)",
+        minimum=1e-6,
+    ),
     Setting(
         "settle_time",
         0.1,
         "s",
-        "time the supports settle under gravity before the push (object and finger held still)",
+        "time the supports settle under gravity before the push (object and finger held still; "
+        "'pressed' has nothing to settle)",
         minimum=0.0,
     ),
     Setting(
