@@ -212,7 +212,10 @@ class DrakeSimulator(EngineSimulator):
         st = self._overrides
         support = {
             "feet": "Drake feet (each support sphere on its own vertical prismatic joint)",
-            "pressed": "Drake pressed feet (each support sphere held at the depth that carries its share of the weight)",
+            "pressed": (
+                "Drake pressed feet (each support sphere held at the depth that carries "
+                "its share of the weight)"
+            ),
             "hydroelastic": "Drake hydroelastic plate on a compliant half-space",
             "spheres": "naive: Drake spheres welded to one free body",
         }[st["support"]]

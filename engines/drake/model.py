@@ -45,9 +45,9 @@ import numpy as np
 from numpy.typing import NDArray
 from pydrake.geometry import (
     AddCompliantHydroelasticPropertiesForHalfSpace,
-    Box,
     AddContactMaterial,
     AddRigidHydroelasticProperties,
+    Box,
     CollisionFilterDeclaration,
     Convex,
     Cylinder,
@@ -71,15 +71,15 @@ from pydrake.systems.framework import DiagramBuilder
 
 from pushpose.engines.drake.meshes import plate_obj, prism_obj
 from pushpose.engines.drake.quadrature import support_rule
-from pushpose.engines.drake.walls import ellipse_boxes, polygon_boxes, vertex_posts
 from pushpose.engines.drake.settings import (
     BODY_Z,
-    WALL_THICKNESS,
     FINGER_HALF,
     PLATE_THICKNESS,
     SUPPORT_RADIUS,
     WALL_HALF,
+    WALL_THICKNESS,
 )
+from pushpose.engines.drake.walls import ellipse_boxes, polygon_boxes, vertex_posts
 from pushpose.engines.support import engine_outline
 from pushpose.errors import BackendError
 from pushpose.geometry import DiscFinger, EllipseFinger, EllipseShape, Finger, ObjectShape
@@ -319,8 +319,7 @@ def build_model(
     # the walls, touched by the finger only
     wall_mu = contact_mu if contact_mu > 0 else 1.0
     wall_props = _props(mu=wall_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
-    walls_kind = str(settings["walls"])
-    boxes = walls_kind == "boxes" or (walls_kind == "auto" and isinstance(shape, EllipseShape))
+    boxes = str(settings["walls"]) == "boxes"
     wall_ids: list[Any] = []
     if boxes:
         if isinstance(shape, EllipseShape):

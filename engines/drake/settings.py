@@ -67,14 +67,14 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "walls",
-        "auto",
+        "boxes",
         "",
-        "the walls the finger touches: 'auto' ('boxes' for an ellipse, 'convex' for a polygon), "
-        "'convex' (one convex prism, or the ellipsoid of "
+        "the walls the finger touches: 'convex' (one convex prism, or the ellipsoid of "
         "ellipse_walls; a disc finger is a cylinder; Drake's penetration query is FCL's portal "
         "refinement) or 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
-        "a disc finger is a sphere at wall height, whose penetration of a box is in closed form)",
-        choices=("auto", "convex", "boxes"),
+        "a disc finger is a sphere at wall height, whose penetration of a box is in closed form; "
+        "an acute polygon vertex keeps a 1 um post)",
+        choices=("boxes", "convex"),
     ),
     Setting(
         "ellipse_walls",

@@ -69,7 +69,7 @@ def main(argv: list[str]) -> int:
                     "steps": traj.meta.get("steps"),
                     "error": "",
                 }
-            except Exception as exc:  # noqa: BLE001 - a failed push is a row
+            except Exception as exc:
                 row = {
                     "sweep": name,
                     "i": i,

@@ -68,7 +68,7 @@ def main(argv: list[str]) -> None:
     g = sg.RegisterGeometry(src, f_fin, GeometryInstance(RigidTransform(), shape, "finger"))
     sg.AssignRole(src, g, ProximityProperties())
     ctx = sg.CreateDefaultContext()
-    worst = 0.0
+    worst = worst_force = 0.0
     for t in np.linspace(0.0, math.pi / 2, 19):
         p = np.array([A * math.cos(t), B * math.sin(t)])
         n = np.array([B * math.cos(t), A * math.sin(t)])
@@ -84,21 +84,28 @@ def main(argv: list[str]) -> None:
             print(f"t={math.degrees(t):5.1f} deg: no contact")
             continue
         angs = []
+        f = np.zeros(2)  # the depth-weighted normal: the direction of Drake's summed force
         for pr in pairs:
             nh = np.asarray(pr.nhat_BA_W)[:2]
             # normal from the walls towards the finger
             if q.inspector().GetName(pr.id_B) == "finger":
                 nh = -nh
             angs.append(math.degrees(math.atan2(n[0] * nh[1] - n[1] * nh[0], n @ nh)))
+            f += pr.depth * nh
             d = pr.depth
+        force_err = math.degrees(math.atan2(n[0] * f[1] - n[1] * f[0], n @ f))
+        worst_force = max(worst_force, abs(force_err))
         radial = math.degrees(math.atan2(c[1], c[0]) - math.atan2(n[1], n[0]))
         worst = max(worst, max(abs(x) for x in angs))
         print(
-            f"t={math.degrees(t):5.1f} deg: {len(pairs)} pair(s), normal error {', '.join(f'{x:+.3f}' for x in angs)} deg, "
-            f"depth {d:.3g} m; radial-normal angle {radial:+.2f} deg"
+            f"t={math.degrees(t):5.1f} deg: {len(pairs)} pair(s), "
+            f"normal error {', '.join(f'{x:+.3f}' for x in angs)} deg, "
+            f"force normal error {force_err:+.3f} deg, depth {d:.3g} m; radial-normal angle {radial:+.2f} deg"
         )
     print(
-        f"worst |normal error| {worst:.3f} deg ({finger} finger, {walls} walls, {sides} sides, depth {depth:g} m)"
+        f"worst |normal error| {worst:.3f} deg per pair, {worst_force:.3f} deg of the summed force "
+        f"({finger} finger, {walls} walls, "
+        f"{sides} sides, depth {depth:g} m)"
     )
 
 
