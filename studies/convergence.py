@@ -113,7 +113,8 @@ RECIPES: dict[str, tuple[tuple[Recipe, bool], ...]] = {
         (Recipe("bullet", "box", False, ()), False),
     ),
     "drake": (
-        (Recipe("drake", "feet", True, (12, 36, 81, 144)), True),
+        (Recipe("drake", "pressed", True, (36, 81, 144, 400)), True),
+        (Recipe("drake", "feet", True, (12, 36, 81, 144)), False),
         (Recipe("drake", "spheres", False, (12, 36, 81)), True),
         (Recipe("drake", "hydroelastic", False, (64, 256, 1024)), False),
     ),

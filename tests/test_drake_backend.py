@@ -202,3 +202,33 @@ def test_recipe_names_the_support_and_contact_model():
     assert DrakeSimulator(support="feet").recipe().startswith("Drake feet (")
     assert DrakeSimulator(support="spheres").recipe().startswith("naive: ")
     assert "tamsi contact" in DrakeSimulator(contact_approximation="tamsi").recipe()
+
+
+def test_converges_in_dt_with_a_light_finger():
+    # Figure 5 triangle, s0 = 0.108 m (reports/engines/drake-accuracy/dt-*.json): a 10 kg
+    # finger gives 0.046 / 0.045 deg at dt 1 / 0.5 ms; a 1e5 kg one 0.075 / 0.234 deg, because
+    # SAP's stopping test is relative to the momentum, which the heavy finger dominates, so
+    # the object's force error grows like 1/dt
+    sc = scenario("figure5-triangle", 0.108083333)
+    e1, _ = errors(sc, dt=1e-3)
+    e2, _ = errors(sc, dt=5e-4)
+    assert abs(e1["u_max_deg"] - e2["u_max_deg"]) < 0.01
+    heavy, _ = errors(sc, dt=5e-4, finger_mass=1e5)
+    assert heavy["u_max_deg"] > e2["u_max_deg"] + 0.1
+
+
+def test_pressed_feet_push_like_prismatic_feet():
+    # the vertical dof of a foot does not enter the planar push: same max |du| to 1e-4 deg
+    # at 36 points (feet-vs-pressed.json: 1.698 deg both at 36, 0.075 both at 144 points)
+    sc = scenario("figure5-triangle", 0.108083333)
+    common = {"support_points": 36, "finger_mass": 1e5, "walls": "convex"}
+    feet, _ = errors(sc, support="feet", **common)
+    pressed, _ = errors(sc, support="pressed", **common)
+    assert abs(feet["u_max_deg"] - pressed["u_max_deg"]) < 1e-3
+
+
+def test_pressed_feet_refuse_the_models_whose_friction_lifts_the_contact():
+    sc = scenario("figure5-triangle", 0.05)
+    for approx in ("sap", "similar"):
+        with pytest.raises(ScenarioError, match="contact_approximation"):
+            pushpose.make_backend("drake", contact_approximation=approx).run(sc)

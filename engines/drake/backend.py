@@ -185,7 +185,12 @@ class DrakeSimulator(EngineSimulator):
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
         ("default", "default", {}, "pressed feet, 144 Gauss points, lagged, 10 kg finger"),
-        ("best", "best", {"support_points": 400}, "pressed feet, 400 Gauss points"),
+        (
+            "best",
+            "best",
+            {"support_points": 400, "contact_approximation": "tamsi", "dt": 5e-4},
+            "pressed feet, 441 Gauss points, TAMSI, dt 0.5 ms",
+        ),
         (
             "feet",
             "alternative",
@@ -199,7 +204,12 @@ class DrakeSimulator(EngineSimulator):
             {"support": "hydroelastic", "support_points": 256},
             "rigid plate of 243 triangles on a compliant half-space",
         ),
-        ("sap", "alternative", {"contact_approximation": "sap"}, "feet with the SAP contact model"),
+        (
+            "sap",
+            "alternative",
+            {"contact_approximation": "sap", "support": "feet", "support_points": 36},
+            "36 feet on prismatic joints with the SAP contact model",
+        ),
         ("tamsi", "alternative", {"contact_approximation": "tamsi"}, "feet with the TAMSI solver"),
     )
 
@@ -227,7 +237,16 @@ class DrakeSimulator(EngineSimulator):
     def unsupported(self, scenario: Scenario) -> str | tuple[str, str] | None:
         if scenario.finger.shape not in ("disc", "ellipse"):
             return "the drake backend models disc and ellipse fingers only"
-        support = self.settings_for(scenario)["support"]
+        full = self.settings_for(scenario)
+        support = full["support"]
+        if support == "pressed" and full["contact_approximation"] in ("similar", "sap"):
+            # their friction needs the contact free to open (z = vn - mu |vt|): with no
+            # vertical dof the normal impulse grows with the slip (measured 8.3 to 8.5 deg off)
+            return (
+                "backends.drake.contact_approximation",
+                f"contact_approximation '{full['contact_approximation']}' needs a support free to "
+                "lift; support 'pressed' has none (use 'lagged' or 'tamsi', or support = 'feet')",
+            )
         obj = make_object(scenario.object, file=scenario.source)
         kind = scenario_pressure(scenario, obj).kind
         if kind != "uniform" and support not in ("feet", "pressed"):
