@@ -319,7 +319,10 @@ def build_model(
     # the walls, touched by the finger only
     wall_mu = contact_mu if contact_mu > 0 else 1.0
     wall_props = _props(mu=wall_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
-    boxes = str(settings["walls"]) == "boxes"
+    # an ellipse finger is a convex prism: against boxes it goes through FCL's portal
+    # refinement pair by pair (ellipse-ellipse measured 1.02 deg worst), against the one
+    # convex prism 0.63 deg at a fifth of the cost; so boxes serve a disc finger only
+    boxes = str(settings["walls"]) == "boxes" and not isinstance(finger, EllipseFinger)
     wall_ids: list[Any] = []
     if boxes:
         if isinstance(shape, EllipseShape):

@@ -73,7 +73,7 @@ SETTINGS: tuple[Setting, ...] = (
         "ellipse_walls; a disc finger is a cylinder; Drake's penetration query is FCL's portal "
         "refinement) or 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
         "a disc finger is a sphere at wall height, whose penetration of a box is in closed form; "
-        "an acute polygon vertex keeps a 1 um post)",
+        "an acute polygon vertex keeps a 1 um post; an ellipse finger always meets the convex prism)",
         choices=("boxes", "convex"),
     ),
     Setting(
