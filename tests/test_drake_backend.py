@@ -76,13 +76,14 @@ def test_bad_setting_names_the_key():
 
 
 def test_triangle_agrees_with_the_analytic_model_and_tracks_the_finger():
-    # measured 0.021 deg (u and theta), 0.02 mm, finger tracking 3e-12 m
+    # measured 0.023 deg (u and theta), finger tracking 3.5e-8 m (a 10 kg finger whose
+    # velocity is reset every step: the contact force moves it F dt^2 / m per step)
     err, traj = errors(scenario("figure5-triangle", 0.05))
     assert err["u_max_deg"] < 0.06
     assert err["theta_end_deg"] < 0.06
     assert err["position_end_m"] < 1e-4
-    assert traj.meta["tracking_error_max_m"] < 1e-9
-    assert traj.meta["support_points"] == 36
+    assert traj.meta["tracking_error_max_m"] < 1e-7
+    assert traj.meta["support_points"] == 144
 
 
 def test_naive_spheres_are_far_off_where_the_feet_are_not():
@@ -117,9 +118,10 @@ def _settled(sc, **settings):
     return pm, st
 
 
-def test_each_foot_carries_its_own_weight():
+@pytest.mark.parametrize("support", ["pressed", "feet"])
+def test_each_foot_carries_its_own_weight(support):
     sc = scenario("figure5-triangle", 0.05)
-    pm, st = _settled(sc)
+    pm, st = _settled(sc, support=support)
     res = st.contact_results()
     insp = pm.plant.get_geometry_query_input_port().Eval(st.pctx).inspector()
     loads = {}
@@ -186,14 +188,47 @@ def test_time_step_divides_the_output_interval():
     # (measured 0.056 deg at s0 = 0.05)
     err, traj = errors(scenario("figure5-triangle", 0.05), dt=3e-3)
     assert traj.meta["dt_min_s"] == pytest.approx(2.5e-3)
-    assert traj.meta["steps"] == 40 + 400
+    assert traj.meta["steps"] == 400  # pressed feet: no settling steps
+    _, feet = errors(scenario("figure5-triangle", 0.05), dt=3e-3, support="feet", support_points=36)
+    assert feet.meta["steps"] == 40 + 400  # feet settle for 0.1 s first
     assert err["u_max_deg"] < 0.15
 
 
 def test_recipe_names_the_support_and_contact_model():
     from pushpose.engines.drake.backend import DrakeSimulator
 
-    assert DrakeSimulator().recipe().startswith("Drake feet (")
-    assert ", lagged contact, N = 36, " in DrakeSimulator().recipe()
+    assert DrakeSimulator().recipe().startswith("Drake pressed feet (")
+    assert ", lagged contact, N = 144, " in DrakeSimulator().recipe()
+    assert DrakeSimulator(support="feet").recipe().startswith("Drake feet (")
     assert DrakeSimulator(support="spheres").recipe().startswith("naive: ")
     assert "tamsi contact" in DrakeSimulator(contact_approximation="tamsi").recipe()
+
+
+def test_converges_in_dt_with_a_light_finger():
+    # Figure 5 triangle, s0 = 0.108 m (reports/engines/drake-accuracy/dt-*.json): a 10 kg
+    # finger gives 0.046 / 0.045 deg at dt 1 / 0.5 ms; a 1e5 kg one 0.075 / 0.234 deg, because
+    # SAP's stopping test is relative to the momentum, which the heavy finger dominates, so
+    # the object's force error grows like 1/dt
+    sc = scenario("figure5-triangle", 0.108083333)
+    e1, _ = errors(sc, dt=1e-3)
+    e2, _ = errors(sc, dt=5e-4)
+    assert abs(e1["u_max_deg"] - e2["u_max_deg"]) < 0.01
+    heavy, _ = errors(sc, dt=5e-4, finger_mass=1e5)
+    assert heavy["u_max_deg"] > e2["u_max_deg"] + 0.1
+
+
+def test_pressed_feet_push_like_prismatic_feet():
+    # the vertical dof of a foot does not enter the planar push: same max |du| to 1e-4 deg
+    # at 36 points (feet-vs-pressed.json: 1.698 deg both at 36, 0.075 both at 144 points)
+    sc = scenario("figure5-triangle", 0.108083333)
+    common = {"support_points": 36, "finger_mass": 1e5, "walls": "convex"}
+    feet, _ = errors(sc, support="feet", **common)
+    pressed, _ = errors(sc, support="pressed", **common)
+    assert abs(feet["u_max_deg"] - pressed["u_max_deg"]) < 1e-3
+
+
+def test_pressed_feet_refuse_the_models_whose_friction_lifts_the_contact():
+    sc = scenario("figure5-triangle", 0.05)
+    for approx in ("sap", "similar"):
+        with pytest.raises(ScenarioError, match="contact_approximation"):
+            pushpose.make_backend("drake", contact_approximation=approx).run(sc)
