@@ -14,7 +14,11 @@ The search is global: log L is evaluated on the precompiled table's s0 grid (eve
 edge, vertices excluded, or around the ellipse; :mod:`pushpose.analytic.table`), every
 local maximum of the grid values is refined by Gauss-Newton on a cubic spline of the
 table in s0, and every optimum the likelihood-ratio test cannot reject on the table is then
-re-evaluated and refined on direct pushes. The survivors are judged by the same tests:
+re-evaluated and refined on direct pushes. Where the table's grid crosses a loss-of-contact
+frontier (one node keeps contact to the last reading, its neighbour does not), the
+maximum can lie between the two, out of the spline's reach; such pairs are bracketed and
+refined on direct pushes too (:mod:`pushpose.analytic.trace_frontier`). The survivors are
+judged by the same tests:
 
 * ``none``: the best fit fails a chi-square goodness-of-fit test at 99.9 %
   (RSS / sigma^2 above the 0.999 quantile of chi2 with k - p degrees of freedom, p the
@@ -44,6 +48,7 @@ from pushpose.analytic.batch import initial_states, push_many
 from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.sensing import POSE_TOLERANCE_DEG, POSE_TOLERANCE_M, pose_distance
 from pushpose.analytic.table import SenseTable, table_for
+from pushpose.analytic.trace_frontier import FRONTIER_SCREEN, MAX_FRONTIERS, bracket_frontier, frontier_pairs
 from pushpose.errors import ScenarioError
 from pushpose.geometry import PolygonShape
 from pushpose.scenario import Scenario
@@ -55,6 +60,7 @@ __all__ = [
     "TraceResult",
     "check_trace",
     "grid_optima",
+    "grid_optima_2d",
     "log_likelihood",
     "read_trace_csv",
     "sense_trace",
@@ -258,6 +264,36 @@ def grid_optima(values: np.ndarray, piece: np.ndarray, *, wrap: bool = False) ->
     ok_left = ~has_left | (v > left)
     ok_right = ~has_right | (v >= right)
     return np.flatnonzero(np.isfinite(v) & ok_left & ok_right)
+
+
+def grid_optima_2d(values: np.ndarray, piece: np.ndarray, *, wrap: bool = False) -> list[tuple[int, int]]:
+    """The local maxima ``(j, i)`` of ``values`` (J, n) on a grid of J rows (a parameter) by
+    n columns split into ``piece`` (n,) (as :func:`grid_optima`: no comparison across
+    pieces, periodic columns with ``wrap``): the row maxima of :func:`grid_optima` that
+    are at least their eight neighbours' values (strictly above those of the rows before,
+    so a plateau gives one point per column run)."""
+    v = np.asarray(values, dtype=float)
+    J, n = v.shape
+    out = []
+    for j in range(J):
+        for i in grid_optima(v[j], piece, wrap=wrap):
+            ok = True
+            for dj in (-1, 1):
+                jj = j + dj
+                if not 0 <= jj < J:
+                    continue
+                for di in (-1, 0, 1):
+                    ii = i + di
+                    if wrap:
+                        ii %= n
+                    elif not (0 <= ii < n and piece[ii] == piece[i]):
+                        continue
+                    w = v[jj, ii]
+                    if (dj < 0 and not v[j, i] > w) or (dj > 0 and not v[j, i] >= w):
+                        ok = False
+            if ok:
+                out.append((j, int(i)))
+    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -633,6 +669,44 @@ def _table_optima(
     return [tuple(float(v) for v in r) for r in out], m
 
 
+def _frontier_optima(
+    model: PushModel,
+    table: SenseTable,
+    direct: _Direct,
+    U: np.ndarray,
+    u_read: np.ndarray,
+    rss_grid: np.ndarray,
+    sigma: float,
+    limit: float,
+) -> list[tuple[float, float, float, np.ndarray]]:
+    """The optima at loss-of-contact frontiers (:mod:`pushpose.analytic.trace_frontier`):
+    every frontier pair whose table estimate of chi2 is below FRONTIER_SCREEN x the
+    goodness-of-fit ``limit`` (at most MAX_FRONTIERS) is bracketed on pushes, then refined
+    by Gauss-Newton on pushes between the frontier and the node beyond ``s_in``:
+    [(RSS, s0, Fisher sum, u (k,))]."""
+    pairs = frontier_pairs(
+        table.s0,
+        table.piece,
+        U,
+        u_read,
+        rss_grid,
+        perimeter=table.perimeter,
+        wrap=not isinstance(model.shape, PolygonShape),
+    )
+    out = []
+    for est, s_in, s_out, s_far in pairs[:MAX_FRONTIERS]:
+        if est / sigma**2 > FRONTIER_SCREEN * limit:
+            break
+        s_b, s_best, r_best = bracket_frontier(direct.u, s_in, s_out, u_read)
+        if not math.isfinite(r_best):
+            continue
+        lo, hi = sorted((s_b, s_far))
+        s, rss, fi = _refine_direct(direct, min(max(s_best, lo), hi), u_read, lo, hi)
+        if math.isfinite(rss):
+            out.append((rss, s, fi, direct.u(np.array([s]))[0]))
+    return out
+
+
 def sense_trace_model(
     model: PushModel,
     times: np.ndarray,
@@ -679,6 +753,7 @@ def sense_trace_model(
             ud = direct.u(np.array([s]))[0] if math.isfinite(rss) else ud
         if math.isfinite(rss):
             exact.append((rss, s, fi, ud))
+    exact += _frontier_optima(model, table, direct, U, u_read, rss_grid, sigma, limit)
     if not exact:
         return TraceResult("none", (), sig_ext, k, math.inf, limit, n_grid, direct.count)
     exact.sort(key=lambda r: r[0])
@@ -914,15 +989,11 @@ def sense_trace_joint(
     tab0 = pt.tables[0]
     UU = np.stack([table_lookup(tb, t) for tb in pt.tables])  # (J, n, k)
     ll = np.stack([log_likelihood(Uj, ur, sig) for Uj in UU])  # (J, n)
-    # 2-D local maxima: over s0 within a piece (grid_optima per p row) and over p
+    # 2-D local maxima: over s0 within a piece (grid_optima per p row), then against the
+    # eight neighbours (a ridge running diagonally in (s0, p) gives a row maximum in every
+    # row, and only one of them is a maximum among its eight neighbours)
     wrap = not isinstance(model.shape, PolygonShape)
-    cand = []
-    for j in range(len(pt.values)):
-        for i in grid_optima(ll[j], tab0.piece, wrap=wrap):
-            up = ll[j + 1, i] if j + 1 < len(pt.values) else -np.inf
-            dn = ll[j - 1, i] if j > 0 else -np.inf
-            if ll[j, i] >= up and ll[j, i] > dn:
-                cand.append((j, int(i)))
+    cand = grid_optima_2d(ll, tab0.piece, wrap=wrap)
     n = len(tab0.s0)
     refined = []
     for j, i in cand:
@@ -950,6 +1021,9 @@ def sense_trace_joint(
     if not refined:
         return TraceResult("none", (), sig_ext, k, math.inf, limit, 0, 0)
     refined.sort(key=lambda r: r[0])
+    # one per initial pose before the re-check: grid maxima of one basin refine to one
+    # optimum, and MAX_RECHECK copies of the best would crowd out the others
+    refined = [e for e, _ in _merge_poses(model, refined)]
     best_t = refined[0][0]
     recheck = [r for r in refined if (r[0] - best_t) / sig**2 <= thr + RECHECK_MARGIN][:MAX_RECHECK]
     exact, pushes = [], 0

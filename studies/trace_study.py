@@ -309,6 +309,7 @@ def evaluate(
     if res.candidates:
         c = res.candidates[0]
         row["trace_s0"], row["trace_s0_std"] = c.s0, c.s0_std
+        row["trace_ll"] = c.log_likelihood
         row["trace_s0_err"] = _s0_error(c.s0, s0, model, (c.x, c.y, c.theta), truth, sym)
     row["three_contact_outcome"], row["three_contact_true_found"] = _three_contact(
         sc, tr, u, sigma, table, truth, sym
@@ -717,22 +718,162 @@ def run_mu_study(
     return df
 
 
+def _truth_checks(sc: Scenario, rows: list[dict[str, Any]], sigma: float, seed: int = 0) -> None:
+    """Add to each analytic-data row of ``sc`` the oracle of the global search: the exact
+    log-likelihood of the true start (``truth_ll``; a correct global maximum has
+    ``trace_ll >= truth_ll`` up to the refinement's tolerance), and, when the true start
+    lies between a frontier pair of the table (:mod:`pushpose.analytic.trace_frontier`),
+    that pair's table estimate of chi2 (``frontier_est_chi2``) beside the true start's
+    chi2 (``truth_chi2``) and the goodness-of-fit limit (``chi2_limit``)."""
+    from pushpose.analytic.table import table_for
+    from pushpose.analytic.trace import _table_rss
+    from pushpose.analytic.trace_frontier import frontier_pairs
+
+    base = replace(sc, sweep=None)
+    model = build_model(base)
+    table = table_for(model)
+    times = output_times(base)
+    sig = math.radians(max(sigma, SIGMA_FLOOR_DEG))
+    s0s = sorted({r["s0"] for r in rows})
+    traces = dict(zip(s0s, analytic_trace(model, s0s, times), strict=True))
+    for r in rows:
+        tr = traces[r["s0"]]
+        if tr.status != "ok" or not len(tr.t):
+            continue
+        u = np.radians(
+            noisy(tr.u, sigma, seed, base.name, f"{r['s0']:.9f}", "analytic", r["rep"], f"{base.duration:g}")
+        )
+        grid = np.concatenate([[0.0], tr.t])
+        ut = push_many(model, np.array([r["s0"]]), grid).u[0, 1:]
+        rss_t = float(np.sum((ut - u) ** 2))
+        k = len(u)
+        r["truth_chi2"] = rss_t / sig**2
+        r["truth_ll"] = -0.5 * rss_t / sig**2 - k * math.log(sig * math.sqrt(2 * math.pi))
+        r["chi2_limit"] = gof_limit(k, 1)
+        U, rss = _table_rss(table, tr.t, u)
+        pairs = frontier_pairs(
+            table.s0,
+            table.piece,
+            U,
+            u,
+            rss,
+            perimeter=table.perimeter,
+            wrap=not isinstance(model.shape, PolygonShape),
+        )
+        for est, s_in, s_out, _ in pairs:
+            if min(s_in, s_out) <= r["s0"] <= max(s_in, s_out):
+                r["frontier_est_chi2"] = est / sig**2
+
+
+def run_frontier_study(
+    out_dir: str | Path = "reports/trace",
+    *,
+    durations: Sequence[float] = (1.5, 2.0),
+    sigma: float = 1.0,
+    reps: int = 4,
+    cache: str | Path | None = None,
+    progress: bool = True,
+) -> pd.DataFrame:
+    """The long pushes, where contact is lost before the push ends (the Figure 5 triangle,
+    analytic data, sigma = 1 deg, every sweep start, ``reps`` noise draws: the rows of the
+    duration study at these durations, same seeds), with the oracle of the global search
+    (:func:`_truth_checks`). Writes frontier.csv and frontier.md."""
+    out = Path(out_dir)
+    output_folder(out)
+    cache_p = Path(cache) if cache else out / "pushes"
+    t0 = time.perf_counter()
+    tri = _load("figure5-triangle")
+    rows: list[dict[str, Any]] = []
+    for T in durations:
+        sc_T = replace(with_duration(tri, T), sweep=tri.sweep)
+        part = sweep_rows(sc_T, ["analytic"], [sigma], reps, cache_p, None, progress)
+        _truth_checks(sc_T, part, sigma)
+        rows += part
+    df = pd.DataFrame(rows)
+    dsum = summarize(df, ["duration"])
+    atomic_write_text(out / "frontier.csv", df.to_csv(index=False, float_format="%.9g"))
+    lines = [
+        "# Long pushes: the loss-of-contact frontier",
+        "",
+        "Written by `python -m pushpose.studies.trace_study --part frontier --out reports/trace` "
+        f"(wall time {time.perf_counter() - t0:.0f} s). Figure 5 triangle, analytic data, "
+        f"sigma = {sigma:g} deg, every start of its sweep x {reps} noise draws "
+        "(the duration study's rows and seeds).",
+        "",
+    ]
+    lines += _md_table(
+        dsum,
+        [
+            "duration",
+            "method",
+            "traces",
+            "success",
+            "ambiguous",
+            "wrong",
+            "none",
+            "success_all",
+            "wrong_all",
+            "ambiguous_true_found",
+            "success_where_ideal_success",
+        ],
+    )
+    lines += [
+        "",
+        "Global search oracle: the best candidate's log-likelihood against the true start's "
+        "(exact pushes); a miss is trace_ll < truth_ll - 0.5.",
+        "",
+        "| duration | traces | misses | worst truth_ll - trace_ll |",
+        "|---|---|---|---|",
+    ]
+    for T, g in df.groupby("duration"):
+        gap = (g["truth_ll"] - g["trace_ll"]).dropna()
+        lines.append(f"| {T:g} | {len(gap)} | {int((gap > 0.5).sum())} | {gap.max():.3g} |")
+    f = df.dropna(subset=["frontier_est_chi2"]) if "frontier_est_chi2" in df else df.iloc[:0]
+    lines += [
+        "",
+        "Traces whose true start lies between a frontier pair of the table: the pair's table "
+        "estimate of chi2 against the true start's chi2 and the 99.9 % limit.",
+        "",
+        "| traces | estimate - truth chi2: min | median | max | largest estimate / limit |",
+        "|---|---|---|---|---|",
+    ]
+    if len(f):
+        d = f["frontier_est_chi2"] - f["truth_chi2"]
+        lines.append(
+            f"| {len(f)} | {d.min():.1f} | {d.median():.1f} | {d.max():.1f} "
+            f"| {(f['frontier_est_chi2'] / f['chi2_limit']).max():.3f} |"
+        )
+    atomic_write_text(out / "frontier.md", "\n".join(lines) + "\n")
+    return df
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m pushpose.studies.trace_study", description=__doc__)
     p.add_argument("--out", default="reports/trace")
-    p.add_argument("--reps", type=int, default=3, help="noise draws per sample and sigma > 0")
+    p.add_argument(
+        "--reps", type=int, default=None, help="noise draws per sample and sigma > 0 (default 3; frontier 4)"
+    )
     p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
     p.add_argument("--backend", action="append", dest="backends")
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
-    p.add_argument("--part", choices=["sweeps", "mu"], default="sweeps", help="sweeps and durations, or mu")
+    p.add_argument(
+        "--part",
+        choices=["sweeps", "mu", "frontier"],
+        default="sweeps",
+        help="sweeps and durations, mu (support friction unknown), or frontier (long pushes)",
+    )
     args = p.parse_args(argv)
+    if args.part == "frontier":
+        run_frontier_study(args.out, reps=args.reps or 4, cache=args.cache)
+        print((Path(args.out) / "frontier.md").read_text())
+        return 0
     if args.part == "mu":
         df = run_mu_study(args.out)
         print((Path(args.out) / "mu_summary.md").read_text())
         return 0 if len(df) else 1
     res = run_trace_study(
         args.out,
-        reps=args.reps,
+        reps=args.reps or 3,
         samples=args.samples,
         backends=args.backends or ("analytic", "pymunk", "mujoco"),
         cache=args.cache,
