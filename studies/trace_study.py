@@ -613,37 +613,57 @@ class IdealObserverJoint:
         }
 
 
+#: the friction studies: estimate name -> (scenario, scenario key, range, ideal observer's
+#: step in the coefficient, starts, output file stem, title)
+FRICTION_STUDIES = {
+    "mu": ("figure5-triangle", "plane.mu", (0.2, 0.4), 0.01, 30, "mu", "Support friction unknown"),
+    "contact.mu": (
+        "figure5-triangle-finger-friction",
+        "contact.mu",
+        (0.1, 0.3),
+        0.02,
+        20,
+        "contact_mu",
+        "Finger friction unknown",
+    ),
+}
+
+
 def run_mu_study(
     out_dir: str | Path = "reports/trace",
     *,
-    mu_range: tuple[float, float] = (0.2, 0.4),
+    name: str = "mu",
+    mu_range: tuple[float, float] | None = None,
     sigmas: Sequence[float] = (0.5, 1.0),
-    samples: int = 30,
+    samples: int | None = None,
     reps: int = 2,
     seed: int = 0,
 ) -> pd.DataFrame:
-    """Support friction unknown in ``mu_range``: the Figure 5 triangle (analytic data), each
-    sample's true mu drawn uniformly in the range; joint trace sensing
-    (:func:`pushpose.analytic.trace.sense_trace_joint`) against :class:`IdealObserverJoint`
-    (mu every 0.01, s0 every 0.2 mm). Writes mu.csv and mu_summary.md."""
+    """Friction unknown (``name``: ``mu`` the support's, on the Figure 5 triangle, or
+    ``contact.mu`` the finger's, on its finger-friction variant; :data:`FRICTION_STUDIES`)
+    in ``mu_range``, analytic data, each sample's true value drawn uniformly in the range;
+    joint trace sensing (:func:`pushpose.analytic.trace.sense_trace_joint`) against
+    :class:`IdealObserverJoint` (s0 every 0.2 mm). Writes STEM.csv and STEM_summary.md."""
     from pushpose.analytic.trace import param_tables, sense_trace_joint
 
+    scen, key, rng_default, step, n_default, stem, title = FRICTION_STUDIES[name]
+    samples = samples or n_default
     out = Path(out_dir)
     output_folder(out)
     t0 = time.perf_counter()
-    tri = _load("figure5-triangle")
+    tri = _load(scen)
     base = replace(tri, sweep=None)
     values = [v for v, _ in tri.samples()]
     values = [values[i] for i in np.round(np.linspace(0, len(values) - 1, samples)).astype(int)]
     times = output_times(base)
-    lo, hi = mu_range
-    tables = param_tables(base, "plane.mu", lo, hi)
-    ideal = IdealObserverJoint(base, "plane.mu", np.round(np.arange(lo, hi + 1e-9, 0.01), 10), times)
+    lo, hi = mu_range or rng_default
+    tables = param_tables(base, key, lo, hi)
+    ideal = IdealObserverJoint(base, key, np.round(np.arange(lo, hi + 1e-9, step), 10), times)
     rng = np.random.default_rng(seed)
     mus = rng.uniform(lo, hi, len(values))
     rows = []
     for s0, mu in zip(values, mus, strict=True):
-        sc_mu = base.replace_value("plane.mu", float(mu))
+        sc_mu = base.replace_value(key, float(mu))
         m = build_model(sc_mu)
         (tr,) = analytic_trace(m, [s0], times)
         x, y, th = build_model(sc_mu, s0=s0).pose0
@@ -655,9 +675,13 @@ def run_mu_study(
                     row.update(trace_outcome="no_data", ideal_outcome="no_data")
                     rows.append(row)
                     continue
-                u = noisy(tr.u, sigma, seed, "mu", f"{s0:.9f}", f"{mu:.9f}", rep)
+                # the support study's seeds are kept as they were
+                parts = ("mu",) if name == "mu" else ("mu", name)
+                u = noisy(tr.u, sigma, seed, *parts, f"{s0:.9f}", f"{mu:.9f}", rep)
                 q0 = time.perf_counter()
-                res = sense_trace_joint(base, tr.t, u, sigma=sigma, estimate=[f"mu={lo}:{hi}"], tables=tables)
+                res = sense_trace_joint(
+                    base, tr.t, u, sigma=sigma, estimate=[f"{name}={lo}:{hi}"], tables=tables
+                )
                 row["trace_s"] = time.perf_counter() - q0
                 row["trace_outcome"], row["trace_true_found"] = _outcome(
                     res.status, [(c.x, c.y, c.theta) for c in res.candidates], truth, 1
@@ -665,11 +689,17 @@ def run_mu_study(
                 if res.candidates:
                     c = res.candidates[0]
                     row.update(
-                        trace_mu=c.extra["mu"],
-                        trace_mu_std=c.extra["mu_std"],
+                        trace_mu=c.extra[name],
+                        trace_mu_std=c.extra[f"{name}_std"],
                         trace_s0=c.s0,
                         trace_s0_std=c.s0_std,
+                        trace_ll=c.log_likelihood,
                     )
+                ut = push_many(m, np.array([s0]), np.concatenate([[0.0], tr.t])).u[0, 1:]
+                sig = math.radians(sigma)
+                row["truth_ll"] = -0.5 * float(np.sum((ut - np.radians(u)) ** 2)) / sig**2 - len(
+                    u
+                ) * math.log(sig * math.sqrt(2 * math.pi))
                 obs = ideal.observe(u, sigma)
                 row["ideal_outcome"], row["ideal_true_found"] = _outcome(
                     obs["status"], obs["candidates"], truth, 1
@@ -677,14 +707,14 @@ def run_mu_study(
                 row["ideal_mu"] = obs["p"][0] if obs["p"] else math.nan
                 rows.append(row)
     df = pd.DataFrame(rows)
-    atomic_write_text(out / "mu.csv", df.to_csv(index=False, float_format="%.9g"))
+    atomic_write_text(out / f"{stem}.csv", df.to_csv(index=False, float_format="%.9g"))
     lines = [
-        "# Support friction unknown: joint (s0, mu) trace sensing",
+        f"# {title}: joint (s0, {name}) trace sensing",
         "",
-        "Written by `python -m pushpose.studies.trace_study --part mu --out reports/trace` "
-        f"(wall time {time.perf_counter() - t0:.0f} s). Figure 5 triangle, analytic data, "
-        f"{len(values)} starts from its sweep, true mu uniform in [{lo:g}, {hi:g}], {reps} noise draws.",
-        "Ideal observer: the exact likelihood on mu every 0.01 x s0 every 0.2 mm, same tests.",
+        f"Written by `python -m pushpose.studies.trace_study --part {name}"
+        f" --out reports/trace` (wall time {time.perf_counter() - t0:.0f} s). {scen}, analytic data, "
+        f"{len(values)} starts from its sweep, true {name} uniform in [{lo:g}, {hi:g}], {reps} noise draws.",
+        f"Ideal observer: the exact likelihood on {name} every {step:g} x s0 every 0.2 mm, same tests.",
         "",
         "| sigma_deg | method | traces | success | ambiguous | wrong | none | success_all | wrong_all "
         "| ambiguous_true_found | success_where_ideal_success |",
@@ -703,8 +733,8 @@ def run_mu_study(
                 f"| {(o == 'none').sum()} | {(o == 'success').mean():.3f} | {(o == 'wrong').mean():.3f} "
                 f"| {tf:.3f} | {sw:.3f} |"
             )
-    lines += ["", "mu from the trace (best candidate of unique-and-right answers):", ""]
-    lines += ["| sigma_deg | answers | median abs mu error | median mu_std | abs error <= 2 mu_std |"]
+    lines += ["", f"{name} from the trace (best candidate of unique-and-right answers):", ""]
+    lines += [f"| sigma_deg | answers | median abs {name} error | median {name}_std | abs error <= 2 std |"]
     lines += ["|---|---|---|---|---|"]
     for sigma, g in df.groupby("sigma_deg"):
         ok = g[g["trace_outcome"] == "success"]
@@ -714,7 +744,26 @@ def run_mu_study(
                 f"| {sigma:g} | {len(ok)} | {err.median():.4f} | {ok['trace_mu_std'].median():.4f} "
                 f"| {(err <= 2 * ok['trace_mu_std']).mean():.3f} |"
             )
-    atomic_write_text(out / "mu_summary.md", "\n".join(lines) + "\n")
+    lines += [
+        "",
+        f"Calibration of {name}_std over every unique answer (right or not): answers with an infinite std "
+        "(a flat likelihood in the coefficient, e.g. a finger that sticks) are counted apart; "
+        "z = error / std. "
+        "Global search: answers whose log-likelihood is below the true (s0, coefficient)'s by more than 0.5.",
+        "",
+        "| sigma_deg | unique | flat | within 2 std | median abs z | search misses (all traces) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for sigma, g in df.groupby("sigma_deg"):
+        un = g[g["trace_outcome"].isin(["success", "wrong"])]
+        fin = un[np.isfinite(un["trace_mu_std"])]
+        z = ((fin["trace_mu"] - fin["mu"]) / fin["trace_mu_std"]).abs()
+        miss = int(((g["truth_ll"] - g["trace_ll"]) > 0.5).sum())
+        lines.append(
+            f"| {sigma:g} | {len(un)} | {len(un) - len(fin)} | {(z <= 2).mean():.3f} "
+            f"| {z.median():.3f} | {miss} |"
+        )
+    atomic_write_text(out / f"{stem}_summary.md", "\n".join(lines) + "\n")
     return df
 
 
@@ -847,6 +896,74 @@ def run_frontier_study(
     return df
 
 
+def _span(v: pd.Series, scale: float = 1.0) -> str:
+    """'min to max' of ``v`` x ``scale`` (2 decimals), or '' when empty."""
+    return f"{scale * v.min():.2f} to {scale * v.max():.2f}" if len(v) else ""
+
+
+def mismatch_report(out_dir: str | Path = "reports/trace", backend: str = "mujoco") -> pd.DataFrame:
+    """How far the engine's traces are from the analytic model at the wrong answers, from
+    ``out_dir``/sweeps.csv (no new pushes): per wrong unique trace answer on ``backend``'s
+    Figure 5 triangle data, its s0 error and s0_std, the same sample's answer on the
+    noise-free engine trace (at sigma = 0 the error is the model mismatch's bias alone),
+    the engine-minus-analytic RMS (``model_rms_deg``) over the assumed noise
+    max(sigma, SIGMA_FLOOR_DEG), and that mismatch as chi2 (readings x RMS^2 / sigma^2).
+    Writes mismatch.csv and mismatch.md."""
+    out = Path(out_dir)
+    df = pd.read_csv(out / "sweeps.csv")
+    m = df[(df["backend"] == backend) & (df["scenario"] == "figure5-triangle")].copy()
+    m["sigma_used"] = m["sigma_deg"].clip(lower=SIGMA_FLOOR_DEG)
+    m["mismatch_over_sigma"] = m["model_rms_deg"] / m["sigma_used"]
+    m["mismatch_chi2"] = m["readings"] * m["mismatch_over_sigma"] ** 2
+    exact = m[m["sigma_deg"] == 0.0].set_index("s0")
+    w = m[m["trace_outcome"] == "wrong"].copy()
+    w["bias_s0_err"] = exact.loc[w["s0"], "trace_s0_err"].to_numpy()
+    w["bias_outcome"] = exact.loc[w["s0"], "trace_outcome"].to_numpy()
+    w["err_over_std"] = (w["trace_s0_err"] / w["trace_s0_std"]).abs()
+    near = w[w["trace_s0_err"].abs() < 0.01]  # the same edge: not another pose
+    cols = [
+        "sigma_deg",
+        "s0",
+        "rep",
+        "trace_s0_err",
+        "trace_s0_std",
+        "err_over_std",
+        "bias_s0_err",
+        "bias_outcome",
+        "model_rms_deg",
+        "mismatch_over_sigma",
+        "mismatch_chi2",
+        "ideal_outcome",
+    ]
+    atomic_write_text(out / "mismatch.csv", w[cols].to_csv(index=False, float_format="%.6g"))
+    lines = [
+        f"# Wrong answers on {backend} data: model mismatch",
+        "",
+        "Written by `python -m pushpose.studies.trace_study --part mismatch --out reports/trace` from "
+        "`reports/trace/sweeps.csv` (no new pushes). Figure 5 triangle. `bias` is the same sample's "
+        "s0 error on the noise-free engine trace (sigma = 0: model mismatch alone); `mismatch` is the "
+        "engine-minus-analytic RMS over the trace at the true start, over the assumed noise "
+        f"max(sigma, {SIGMA_FLOOR_DEG} deg).",
+        "",
+        "| sigma_deg | wrong | same edge | error (mm) | error / s0_std | bias (mm) | bias sign = error sign "
+        "| mismatch RMS (deg) | mismatch / sigma | mismatch chi2 | same chi2, right answers (median) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for sigma, g in w.groupby("sigma_deg"):
+        ng = near[near["sigma_deg"] == sigma]
+        right = m[(m["sigma_deg"] == sigma) & (m["trace_outcome"] == "success")]
+        same_sign = int((np.sign(ng["trace_s0_err"]) == np.sign(ng["bias_s0_err"])).sum())
+        lines.append(
+            f"| {sigma:g} | {len(g)} | {len(ng)} | {_span(ng['trace_s0_err'].abs(), 1e3)} "
+            f"| {_span(ng['err_over_std'])} | {_span(ng['bias_s0_err'].abs(), 1e3)} "
+            f"| {same_sign} of {len(ng)} | {_span(g['model_rms_deg'])} "
+            f"| {_span(g['mismatch_over_sigma'])} | {_span(g['mismatch_chi2'])} "
+            f"| {right['mismatch_chi2'].median():.2f} |"
+        )
+    atomic_write_text(out / "mismatch.md", "\n".join(lines) + "\n")
+    return w
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m pushpose.studies.trace_study", description=__doc__)
     p.add_argument("--out", default="reports/trace")
@@ -858,18 +975,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
     p.add_argument(
         "--part",
-        choices=["sweeps", "mu", "frontier"],
+        choices=["sweeps", "mu", "contact.mu", "frontier", "mismatch"],
         default="sweeps",
-        help="sweeps and durations, mu (support friction unknown), or frontier (long pushes)",
+        help="sweeps and durations; mu, contact.mu: support, finger friction unknown; frontier: long pushes",
     )
     args = p.parse_args(argv)
+    if args.part == "mismatch":
+        mismatch_report(args.out)
+        print((Path(args.out) / "mismatch.md").read_text())
+        return 0
     if args.part == "frontier":
         run_frontier_study(args.out, reps=args.reps or 4, cache=args.cache)
         print((Path(args.out) / "frontier.md").read_text())
         return 0
-    if args.part == "mu":
-        df = run_mu_study(args.out)
-        print((Path(args.out) / "mu_summary.md").read_text())
+    if args.part in FRICTION_STUDIES:
+        df = run_mu_study(args.out, name=args.part, reps=args.reps or 2, samples=args.samples)
+        print((Path(args.out) / f"{FRICTION_STUDIES[args.part][5]}_summary.md").read_text())
         return 0 if len(df) else 1
     res = run_trace_study(
         args.out,
