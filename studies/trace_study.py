@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import itertools
 import json
 import math
 import sys
@@ -621,8 +622,8 @@ FRICTION_STUDIES = {
         "figure5-triangle-finger-friction",
         "contact.mu",
         (0.1, 0.3),
-        0.02,
-        20,
+        0.01,
+        40,
         "contact_mu",
         "Finger friction unknown",
     ),
@@ -638,15 +639,26 @@ def run_mu_study(
     samples: int | None = None,
     reps: int = 2,
     seed: int = 0,
+    backends: Sequence[str] = ("analytic",),
+    ideal_step: float | None = None,
+    cache: str | Path | None = None,
 ) -> pd.DataFrame:
     """Friction unknown (``name``: ``mu`` the support's, on the Figure 5 triangle, or
     ``contact.mu`` the finger's, on its finger-friction variant; :data:`FRICTION_STUDIES`)
     in ``mu_range``, analytic data, each sample's true value drawn uniformly in the range;
     joint trace sensing (:func:`pushpose.analytic.trace.sense_trace_joint`) against
-    :class:`IdealObserverJoint` (s0 every 0.2 mm). Writes STEM.csv and STEM_summary.md."""
+    :class:`IdealObserverJoint` (s0 every 0.2 mm). With engine ``backends`` the traces are
+    the engines' pushes at the drawn coefficient (cached in ``cache``, default OUT/pushes),
+    and the files are STEM_BACKEND[_BACKEND].csv / _summary.md. Writes STEM.csv and
+    STEM_summary.md."""
     from pushpose.analytic.trace import param_tables, sense_trace_joint
 
     scen, key, rng_default, step, n_default, stem, title = FRICTION_STUDIES[name]
+    step = ideal_step or step
+    engines = [b for b in backends if b != "analytic"]
+    if engines:
+        stem = "_".join([stem, *backends])
+    cache_p = Path(cache) if cache else Path(out_dir) / "pushes"
     samples = samples or n_default
     out = Path(out_dir)
     output_folder(out)
@@ -662,21 +674,32 @@ def run_mu_study(
     rng = np.random.default_rng(seed)
     mus = rng.uniform(lo, hi, len(values))
     rows = []
-    for s0, mu in zip(values, mus, strict=True):
+    for (s0, mu), backend in itertools.product(zip(values, mus, strict=True), backends):
         sc_mu = base.replace_value(key, float(mu))
         m = build_model(sc_mu)
-        (tr,) = analytic_trace(m, [s0], times)
+        if backend == "analytic":
+            (tr,) = analytic_trace(m, [s0], times)
+        else:
+            tr = engine_trace(sc_mu.replace_value("start.s0", float(s0)), backend, cache_p)
         x, y, th = build_model(sc_mu, s0=s0).pose0
         truth = (float(x), float(y), math.degrees(th))
         for sigma in sigmas:
             for rep in range(reps):
-                row: dict[str, Any] = {"s0": s0, "mu": float(mu), "sigma_deg": sigma, "rep": rep}
+                row: dict[str, Any] = {
+                    "backend": backend,
+                    "s0": s0,
+                    "mu": float(mu),
+                    "sigma_deg": sigma,
+                    "rep": rep,
+                }
                 if tr.status != "ok" or not len(tr.t):
                     row.update(trace_outcome="no_data", ideal_outcome="no_data")
                     rows.append(row)
                     continue
                 # the support study's seeds are kept as they were
                 parts = ("mu",) if name == "mu" else ("mu", name)
+                if backend != "analytic":
+                    parts = (*parts, backend)
                 u = noisy(tr.u, sigma, seed, *parts, f"{s0:.9f}", f"{mu:.9f}", rep)
                 q0 = time.perf_counter()
                 res = sense_trace_joint(
@@ -708,19 +731,26 @@ def run_mu_study(
                 rows.append(row)
     df = pd.DataFrame(rows)
     atomic_write_text(out / f"{stem}.csv", df.to_csv(index=False, float_format="%.9g"))
+    cmd = " ".join(
+        [
+            f"python -m pushpose.studies.trace_study --part {name}",
+            *(f"--backend {b}" for b in backends if engines),
+            f"--samples {samples} --reps {reps} --ideal-step {step:g} --out reports/trace",
+        ]
+    )
     lines = [
         f"# {title}: joint (s0, {name}) trace sensing",
         "",
-        f"Written by `python -m pushpose.studies.trace_study --part {name}"
-        f" --out reports/trace` (wall time {time.perf_counter() - t0:.0f} s). {scen}, analytic data, "
+        f"Written by `{cmd}` (wall time {time.perf_counter() - t0:.0f} s). {scen}, "
         f"{len(values)} starts from its sweep, true {name} uniform in [{lo:g}, {hi:g}], {reps} noise draws.",
+        f"Data: {', '.join(backends)} pushes (read up to the loss of contact).",
         f"Ideal observer: the exact likelihood on {name} every {step:g} x s0 every 0.2 mm, same tests.",
         "",
-        "| sigma_deg | method | traces | success | ambiguous | wrong | none | success_all | wrong_all "
-        "| ambiguous_true_found | success_where_ideal_success |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| backend | sigma_deg | method | traces | success | ambiguous | wrong | none | success_all "
+        "| wrong_all | ambiguous_true_found | success_where_ideal_success |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for sigma, g in df.groupby("sigma_deg"):
+    for (backend, sigma), g in df.groupby(["backend", "sigma_deg"], sort=False):
         ideal_right = g["ideal_outcome"] == "success"
         for m in ("trace", "ideal"):
             o = g[f"{m}_outcome"]
@@ -729,19 +759,24 @@ def run_mu_study(
             tf = float(g.loc[amb, f"{m}_true_found"].mean()) if amb.any() else math.nan
             sw = float((o[ideal_right] == "success").mean()) if ideal_right.any() else math.nan
             lines.append(
-                f"| {sigma:g} | {m} | {n} | {(o == 'success').sum()} | {amb.sum()} | {(o == 'wrong').sum()} "
+                f"| {backend} | {sigma:g} | {m} | {n} | {(o == 'success').sum()} | {amb.sum()} "
+                f"| {(o == 'wrong').sum()} "
                 f"| {(o == 'none').sum()} | {(o == 'success').mean():.3f} | {(o == 'wrong').mean():.3f} "
                 f"| {tf:.3f} | {sw:.3f} |"
             )
     lines += ["", f"{name} from the trace (best candidate of unique-and-right answers):", ""]
-    lines += [f"| sigma_deg | answers | median abs {name} error | median {name}_std | abs error <= 2 std |"]
-    lines += ["|---|---|---|---|---|"]
-    for sigma, g in df.groupby("sigma_deg"):
+    lines += [
+        f"| backend | sigma_deg | answers | median abs {name} error | median {name}_std "
+        "| abs error <= 2 std |"
+    ]
+    lines += ["|---|---|---|---|---|---|"]
+    for (backend, sigma), g in df.groupby(["backend", "sigma_deg"], sort=False):
         ok = g[g["trace_outcome"] == "success"]
         if len(ok):
             err = (ok["trace_mu"] - ok["mu"]).abs()
             lines.append(
-                f"| {sigma:g} | {len(ok)} | {err.median():.4f} | {ok['trace_mu_std'].median():.4f} "
+                f"| {backend} | {sigma:g} | {len(ok)} | {err.median():.4f} "
+                f"| {ok['trace_mu_std'].median():.4f} "
                 f"| {(err <= 2 * ok['trace_mu_std']).mean():.3f} |"
             )
     lines += [
@@ -751,16 +786,16 @@ def run_mu_study(
         "z = error / std. "
         "Global search: answers whose log-likelihood is below the true (s0, coefficient)'s by more than 0.5.",
         "",
-        "| sigma_deg | unique | flat | within 2 std | median abs z | search misses (all traces) |",
-        "|---|---|---|---|---|---|",
+        "| backend | sigma_deg | unique | flat | within 2 std | median abs z | search misses (all traces) |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for sigma, g in df.groupby("sigma_deg"):
+    for (backend, sigma), g in df.groupby(["backend", "sigma_deg"], sort=False):
         un = g[g["trace_outcome"].isin(["success", "wrong"])]
         fin = un[np.isfinite(un["trace_mu_std"])]
         z = ((fin["trace_mu"] - fin["mu"]) / fin["trace_mu_std"]).abs()
         miss = int(((g["truth_ll"] - g["trace_ll"]) > 0.5).sum())
         lines.append(
-            f"| {sigma:g} | {len(un)} | {len(un) - len(fin)} | {(z <= 2).mean():.3f} "
+            f"| {backend} | {sigma:g} | {len(un)} | {len(un) - len(fin)} | {(z <= 2).mean():.3f} "
             f"| {z.median():.3f} | {miss} |"
         )
     atomic_write_text(out / f"{stem}_summary.md", "\n".join(lines) + "\n")
@@ -972,6 +1007,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
     p.add_argument("--backend", action="append", dest="backends")
+    p.add_argument(
+        "--ideal-step",
+        type=float,
+        default=None,
+        help="mu, contact.mu: the ideal observer's step in the coefficient",
+    )
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
     p.add_argument(
         "--part",
@@ -989,8 +1030,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         print((Path(args.out) / "frontier.md").read_text())
         return 0
     if args.part in FRICTION_STUDIES:
-        df = run_mu_study(args.out, name=args.part, reps=args.reps or 2, samples=args.samples)
-        print((Path(args.out) / f"{FRICTION_STUDIES[args.part][5]}_summary.md").read_text())
+        backends = args.backends or ["analytic"]
+        df = run_mu_study(
+            args.out,
+            name=args.part,
+            reps=args.reps or 2,
+            samples=args.samples,
+            backends=backends,
+            ideal_step=args.ideal_step,
+            cache=args.cache,
+        )
+        stem = FRICTION_STUDIES[args.part][5]
+        if backends != ["analytic"]:
+            stem = "_".join([stem, *backends])
+        print((Path(args.out) / f"{stem}_summary.md").read_text())
         return 0 if len(df) else 1
     res = run_trace_study(
         args.out,
