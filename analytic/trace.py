@@ -868,6 +868,26 @@ def _lag_weights(nodes: np.ndarray, x: float) -> tuple[int, np.ndarray, np.ndarr
     return j, w, dw
 
 
+def _bounded_step(J: np.ndarray, r: np.ndarray, x, bounds) -> np.ndarray:
+    """The Gauss-Newton step (2,) for residuals ``r`` (k,) with Jacobian ``J`` (k, 2) at ``x``
+    within ``bounds`` ((lo, hi), (lo, hi)): where the joint step leaves the bounds through a
+    coordinate that sits on its bound, that coordinate stays and the other is solved alone
+    (the constrained optimum on the bound, not the joint step's projection)."""
+    step = -np.linalg.lstsq(J, r, rcond=None)[0]
+    for a in range(2):
+        lo, hi = bounds[a]
+        at_lo = x[a] <= lo and step[a] < 0
+        at_hi = x[a] >= hi and step[a] > 0
+        if at_lo or at_hi:
+            b = 1 - a
+            jb = J[:, b]
+            out = np.zeros(2)
+            den = float(jb @ jb)
+            out[b] = -float(jb @ r) / den if den > 0 else 0.0
+            return out
+    return step
+
+
 def _refine_joint_table(
     s_nodes: np.ndarray, p_nodes: np.ndarray, W: np.ndarray, u_read, s_start, p_start, bounds
 ) -> tuple[float, float, float]:
@@ -893,7 +913,7 @@ def _refine_joint_table(
         pred, J = at(*x)
         r = pred - u_read
         try:
-            step = -np.linalg.lstsq(J, r, rcond=None)[0]
+            step = _bounded_step(J, r, x, ((slo, shi), (plo, phi)))
         except np.linalg.LinAlgError:
             break
         x_new = np.array([min(max(x[0] + step[0], slo), shi), min(max(x[1] + step[1], plo), phi)])
@@ -942,7 +962,7 @@ def _direct_joint(scenario: Scenario, key: str, times, u_read, s, p, sbounds, pb
         best = (s, p, rss, J, U0[0])
         if not np.all(np.isfinite(J)):
             break
-        step = -np.linalg.lstsq(J, r, rcond=None)[0]
+        step = _bounded_step(J, r, (s, p), (sbounds, pbounds))
         s_new = min(max(s + step[0], sbounds[0]), sbounds[1])
         p_new = min(max(p + step[1], pbounds[0]), pbounds[1])
         if abs(s_new - s) < 1e-11 and abs(p_new - p) < 1e-10:
