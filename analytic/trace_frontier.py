@@ -16,7 +16,9 @@ closed form. It is not a bound (u is not linear in s0 over a node spacing near a
 frontier), so a pair is refined when its estimate is below :data:`FRONTIER_SCREEN` times
 the goodness-of-fit limit: every start that passes that test has chi2 below the limit. How
 far the estimate is from the true start's chi2 is measured by
-``python -m pushpose.studies.trace_study --part frontier`` (``reports/trace/frontier.md``).
+``python -m pushpose.studies.trace_study --part frontier`` (``reports/trace/frontier.md``:
+on the 44 long-push traces whose true start lies in a frontier pair, the estimate was at
+most 1.12 times the limit).
 """
 
 from __future__ import annotations

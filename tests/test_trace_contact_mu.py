@@ -78,7 +78,7 @@ def test_contact_mu_uncertainty_is_calibrated(setup):
     """40 starts, one noise draw each (sigma = 0.5 deg). Every answer's likelihood reaches
     the true (s0, mu_c)'s (global search); over the unique answers with a finite
     contact.mu_std the truth is within 2 std in at least 85 % (95 % expected; with about 30
-    answers 85 % is 3 binomial standard deviations below) and the median |error| / std is
+    answers 85 % is 2.5 binomial standard deviations below) and the median |error| / std is
     0.674 (a Gaussian's) within [0.36, 0.98] (2.5 standard errors of a median of 30). A
     std twice too small or too large fails the second."""
     sc, truth_sc, model, tables, times = setup
