@@ -170,3 +170,22 @@ def test_long_push_finds_the_optimum_at_the_frontier(long_push, target, old):
     assert res.candidates[0].log_likelihood >= ll_truth - 0.5
     x, y, th = build_model(base, s0=s0).pose0
     assert any(is_right((c.x, c.y, c.theta), (x, y, math.degrees(th)), 1) for c in res.candidates)
+
+
+def test_bounded_step_on_a_bound_solves_the_free_coordinate():
+    """Linear residuals r(x) = J x - b with x[1] on its upper bound and the joint step
+    pointing out: the step keeps x[1] and is the least-squares step of x[0] alone (closed
+    form); inside the bounds it is the joint Gauss-Newton step."""
+    from pushpose.analytic.trace import _bounded_step
+
+    rng = np.random.default_rng(9)
+    J = rng.normal(size=(12, 2))
+    x_true = np.array([0.3, 2.0])  # the unconstrained optimum, beyond x[1] <= 1
+    b = J @ x_true
+    x = np.array([0.0, 1.0])
+    r = J @ x - b
+    step = _bounded_step(J, r, x, ((-5.0, 5.0), (0.0, 1.0)))
+    j0 = J[:, 0]
+    assert step[1] == 0.0 and step[0] == pytest.approx(-(j0 @ r) / (j0 @ j0), rel=1e-12)
+    inside = _bounded_step(J, r, x, ((-5.0, 5.0), (0.0, 3.0)))
+    np.testing.assert_allclose(x + inside, x_true, rtol=0, atol=1e-12)
