@@ -1041,11 +1041,15 @@ def sense_trace_joint(
     if not refined:
         return TraceResult("none", (), sig_ext, k, math.inf, limit, 0, 0)
     refined.sort(key=lambda r: r[0])
-    # one per initial pose before the re-check: grid maxima of one basin refine to one
-    # optimum, and MAX_RECHECK copies of the best would crowd out the others
-    refined = [e for e, _ in _merge_poses(model, refined)]
     best_t = refined[0][0]
-    recheck = [r for r in refined if (r[0] - best_t) / sig**2 <= thr + RECHECK_MARGIN][:MAX_RECHECK]
+    within = [r for r in refined if (r[0] - best_t) / sig**2 <= thr + RECHECK_MARGIN]
+    # the best of each initial pose first, then the others: grid maxima of one basin refine
+    # to one optimum, and MAX_RECHECK copies of the best would crowd out the other poses;
+    # the copies still follow (a copy's table optimum can be a start whose push loses
+    # contact, where another copy's is not)
+    firsts = [e for e, _ in _merge_poses(model, within)]
+    rest = [r for r in within if not any(r is f for f in firsts)]
+    recheck = (firsts + rest)[:MAX_RECHECK]
     exact, pushes = [], 0
     for _rss, s, p, sb in recheck:
         s2, p2, rss, J, npush, ud = _direct_joint(scenario, key, t, ur, s, p, sb, (lo, hi), settings)
