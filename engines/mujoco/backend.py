@@ -13,7 +13,7 @@ from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
 from pushpose.trajectory import Trajectory
 
-from .model import build_model
+from .model import cached_model
 from .settings import SETTINGS
 from .stepping import PushRun
 
@@ -51,9 +51,10 @@ class MujocoSimulator(EngineSimulator):
         return None
 
     @classmethod
-    def raw_step_seconds(cls, scenario: Scenario, steps: int = 300, **overrides: Any) -> float:
+    def raw_step_seconds(cls, scenario: Scenario, steps: int | None = None, **overrides: Any) -> float:
         """CPU time (s) of one bare ``mj_step`` on the push model of ``scenario`` with these
-        settings (see :mod:`pushpose.engines.mujoco.timing`), the denominator of the overhead."""
+        settings over the push's own steps (its first ``steps``; all by default: see
+        :mod:`pushpose.engines.mujoco.timing`), the denominator of the overhead."""
         from .timing import raw_step_seconds
 
         return raw_step_seconds(scenario, cls(**overrides).settings_for(scenario), steps)
@@ -61,7 +62,7 @@ class MujocoSimulator(EngineSimulator):
     def _simulate(self, scenario: Scenario, settings: Mapping[str, Any]) -> Trajectory:
         obj = make_object(scenario.object, file=scenario.source)
         finger = make_finger(scenario.finger)
-        pm = build_model(
+        pm = cached_model(
             obj,
             settings,
             mass=scenario.object.mass,

@@ -59,6 +59,10 @@ class ContactWatch:
         self.tolerance = tolerance
         self.missed = 0
 
+    def seen(self) -> None:
+        """Record one step with the contact reported."""
+        self.missed = 0
+
     def update(self, t: float, in_contact: bool, gap: float) -> None:
         """Record one step: ``gap`` is the finger-object distance (m; < 0 overlap)."""
         if in_contact or gap >= -self.tolerance:

@@ -5,9 +5,13 @@ See :mod:`pushpose.engines.mujoco` for the construction (object, feet, finger, c
 
 from __future__ import annotations
 
+import copy
+import hashlib
 import math
+import pickle
+from collections import OrderedDict
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import mujoco
@@ -30,7 +34,7 @@ from .settings import (
     setting_value,
 )
 
-__all__ = ["MujocoModel", "build_model", "build_spec", "settle", "support_normal_forces"]
+__all__ = ["MujocoModel", "build_model", "build_spec", "cached_model", "settle", "support_normal_forces"]
 
 Array = NDArray[np.float64]
 
@@ -357,6 +361,55 @@ def build_model(
         foot_qpos=np.array([int(model.jnt_qposadr[jid(f"{b}_z")]) for b in info["foot_bodies"]], dtype=int),
         finger_pair=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, "finger_walls") if has_finger else -1,
     )
+
+
+#: Compiled push models of this process by content key, most recent last (see cached_model).
+_MODELS: OrderedDict[str, MujocoModel] = OrderedDict()
+#: How many compiled models cached_model keeps (an N = 4096 model is tens of MB).
+MODEL_CACHE_SIZE = 4
+
+
+def cached_model(
+    shape: ObjectShape,
+    settings: Mapping[str, Any],
+    *,
+    mass: float,
+    plane_mu: float,
+    g: float,
+    finger: Finger,
+    contact_mu: float,
+    pressure: SupportPressure | None,
+) -> MujocoModel:
+    """:func:`build_model` with the arguments of :func:`build_spec`, compiled once per process
+    for each distinct content of its arguments (the pickled shape, finger, pressure, every
+    setting and the numbers) and handed out as a private copy (``mj_copyModel``), so a push
+    that changes its model (the time step, the finger's friction time constant) leaves the
+    cached one as compiled. The samples of a sweep share one model: building it (N bodies
+    and contact pairs, then MuJoCo's compiler) costs as much as a tenth of the push."""
+    key = hashlib.sha256(
+        pickle.dumps(
+            (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure),
+            protocol=pickle.HIGHEST_PROTOCOL,
+        )
+    ).hexdigest()
+    pm = _MODELS.get(key)
+    if pm is None:
+        pm = build_model(
+            shape,
+            settings,
+            mass=mass,
+            plane_mu=plane_mu,
+            g=g,
+            finger=finger,
+            contact_mu=contact_mu,
+            pressure=pressure,
+        )
+        _MODELS[key] = pm
+        while len(_MODELS) > MODEL_CACHE_SIZE:
+            _MODELS.popitem(last=False)
+    else:
+        _MODELS.move_to_end(key)
+    return replace(pm, model=copy.copy(pm.model))
 
 
 def settle(pm: MujocoModel, data: mujoco.MjData, duration: float) -> None:

@@ -15,14 +15,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pushpose.engines.contact_rows import ContactRows
+from pushpose.errors import BackendError
 
 from .settings import SLIDE_RATIO
 
 __all__ = ["PushReadout"]
 
 Array = NDArray[np.float64]
-_NO_POINT = np.zeros(3)
-_NO_POINT.flags.writeable = False
 
 
 class PushReadout(ContactRows):
@@ -34,40 +33,81 @@ class PushReadout(ContactRows):
 
     # -- contacts ------------------------------------------------------------------------
 
-    def finger_contacts(
-        self, forces: bool = True, position: bool = True
-    ) -> tuple[int, Array, float, float, float]:
-        """Finger-wall contacts in ``data``: (count, mean point (3,), normal force N,
-        tangential force N, min dist). Without ``position`` the point is zeros (the
-        per-step checks do not need it).
+    def finger_first(self) -> int:
+        """Index of the first finger-wall contact in ``data`` (``ncon`` when there is none).
 
-        The forces are those on the object summed over the contact's points (0 unless
-        ``forces``): normal along the finger's outward normal n, tangential along z x n
-        (the analytic model's finger tangent, so the sign conventions agree).
+        The finger-wall pair is the model's last contact pair and MuJoCo lists contacts pair
+        by pair, so the finger's contacts end the list (no foot pair has the finger): a scan
+        back from the end finds them without a pass over the N support contacts.
+        :meth:`record` checks this premise against the whole list on every output row.
         """
         d = self.d
+        j = d.ncon
+        if j == 0:
+            return 0
+        fing = self.pm.finger_geom
+        tail = d.contact.geom[max(0, j - 8) : j].tolist()
+        while tail and fing in tail[-1]:
+            tail.pop()
+            j -= 1
+        if j and not tail:  # eight or more finger contacts: scan on
+            geom = d.contact.geom
+            while j and fing in geom[j - 1].tolist():
+                j -= 1
+        return j
+
+    def finger_forces(self, j: int) -> tuple[float, float]:
+        """Normal and tangential force (N) on the object from the finger contacts ``j:ncon``
+        in ``data``, summed: normal along the finger's outward normal n, tangential along
+        z x n (the analytic model's finger tangent, so the sign conventions agree)."""
+        d, m, f6 = self.d, self.m, self.f6
         ncon = d.ncon
-        if ncon == 0:
-            return 0, np.zeros(3), 0.0, 0.0, 0.0
-        geoms = d.contact.geom[:ncon]
-        wall, fing = self.pm.wall_geom, self.pm.finger_geom
-        sel = np.flatnonzero(
-            ((geoms[:, 0] == wall) & (geoms[:, 1] == fing)) | ((geoms[:, 0] == fing) & (geoms[:, 1] == wall))
-        )
-        if len(sel) == 0:
-            return 0, np.zeros(3), 0.0, 0.0, 0.0
+        if j == ncon:
+            return 0.0, 0.0
+        contact = d.contact
+        geoms = contact.geom[j:ncon].tolist()
+        frames = contact.frame[j:ncon]
+        wall = self.pm.wall_geom
         normal = tangential = 0.0
-        for k in sel if forces else ():
-            mujoco.mj_contactForce(self.m, d, int(k), self.f6)
-            frame = d.contact.frame[k].reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
+        for k, g in enumerate(geoms):
+            mujoco.mj_contactForce(m, d, j + k, f6)
+            frame = frames[k].reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
             # the force in the frame acts on geom2; n points from the finger to the walls
-            sign = 1.0 if int(geoms[k, 1]) == wall else -1.0
-            f_wall = sign * (frame.T @ self.f6[:3])
+            sign = 1.0 if g[1] == wall else -1.0
+            f_wall = sign * (frame.T @ f6[:3])
             n = sign * frame[0]
             normal += float(f_wall @ n)
             tangential += float(f_wall[1] * n[0] - f_wall[0] * n[1])  # f . (z x n)
-        pos = d.contact.pos[sel].mean(axis=0) if position else _NO_POINT
-        return len(sel), pos, normal, tangential, float(d.contact.dist[sel].min())
+        return normal, tangential
+
+    def step_contacts(self, forces: bool) -> tuple[int, float, float, float]:
+        """The per-step check's view of the finger-wall contacts in ``data``: (count, normal
+        force N, tangential force N, min dist m); the forces are 0 unless ``forces``."""
+        j = self.finger_first()
+        ncon = self.d.ncon
+        if j == ncon:
+            return 0, 0.0, 0.0, 0.0
+        normal, tangential = self.finger_forces(j) if forces else (0.0, 0.0)
+        return ncon - j, normal, tangential, min(self.d.contact.dist[j:ncon].tolist())
+
+    def finger_contacts(self) -> tuple[int, Array, float, float]:
+        """Finger-wall contacts in ``data``: (count, mean point (3,), normal force N,
+        tangential force N), the forces as :meth:`finger_forces`. Raises
+        :class:`BackendError` if a finger contact precedes a support contact (the premise of
+        :meth:`finger_first`)."""
+        d = self.d
+        ncon = d.ncon
+        j = self.finger_first()
+        if j and np.any(d.contact.geom[:j] == self.pm.finger_geom):
+            raise BackendError(
+                f"MuJoCo listed a finger contact before a support contact at t = {d.time:.6g} s",
+                kind="numerical",
+                t=float(d.time),
+            )
+        if j == ncon:
+            return 0, np.zeros(3), 0.0, 0.0
+        normal, tangential = self.finger_forces(j)
+        return ncon - j, d.contact.pos[j:ncon].mean(axis=0), normal, tangential
 
     def record(self, i: int, t: float) -> None:
         """Fill output row ``i`` (time ``t``) from the current state, after an ``mj_forward``.
@@ -82,7 +122,7 @@ class PushReadout(ContactRows):
         x, y, th = (float(v) for v in d.qpos[oq : oq + 3])
         r["finger"][i] = fpos
         r["pose"][i] = (x, y, math.degrees(th))
-        cnt, pos, force, tangential, _ = self.finger_contacts()
+        cnt, pos, force, tangential = self.finger_contacts()
         if cnt == 0:
             gap = mujoco.mj_geomDistance(
                 m, d, pm.finger_geom, pm.wall_geom, 2 * self.gap_max + 1e-9, self.fromto

@@ -95,10 +95,13 @@ class PushRun(PushReadout):
         track_max = 0.0
         steps = 0
         h = h_min = dt_req
+        # views into data: the finger's coordinates and velocities (set in place each step)
+        qpos_f, qvel_f = d.qpos[fq : fq + 2], d.qvel[fd : fd + 2]
+        fpos = np.empty((0, 2))
         for i in range(n_out):
             t_a = float(t_out[i])
             if i == n_out - 1:  # the last row: the velocity a next step would get
-                d.qvel[fd : fd + 2] = (self.motion.position(t_a + h) - d.qpos[fq : fq + 2]) / h
+                d.qvel[fd : fd + 2] = (self.motion.position(t_a + h) - qpos_f) / h
                 self.record(i, t_a)
                 break
             span = t_out[i + 1] - t_a
@@ -108,14 +111,25 @@ class PushRun(PushReadout):
             h_min = min(h_min, h)
             ts = t_a + h * np.arange(n_sub)
             targets = self.motion.position(ts + h)
+            if len(fpos) != n_sub:
+                fpos = np.empty((n_sub, 2))
             for k in range(n_sub):
-                d.qvel[fd : fd + 2] = (targets[k] - d.qpos[fq : fq + 2]) / h
+                np.subtract(targets[k], qpos_f, out=qvel_f)
+                qvel_f /= h
                 if k == 0:
-                    self.record(i, t_a)
-                mujoco.mj_step(m, d)
+                    # mj_step is checkPos, checkVel, forward, checkAcc, Euler: the row's
+                    # read-out needs the forward pass of this state, so the step reuses it
+                    mujoco.mj_checkPos(m, d)
+                    mujoco.mj_checkVel(m, d)
+                    self.record(i, t_a)  # runs mj_forward
+                    mujoco.mj_checkAcc(m, d)
+                    mujoco.mj_Euler(m, d)
+                else:
+                    mujoco.mj_step(m, d)
                 steps += 1
+                fpos[k] = qpos_f
                 # the contacts in data now describe the start of this step (time ts[k])
-                cnt, _pos, f_n, f_t, dmin = self.finger_contacts(forces=self.switch_friction, position=False)
+                cnt, f_n, f_t, dmin = self.step_contacts(self.switch_friction)
                 if self.switch_friction and f_n > 0.0:  # the friction time constant for the
                     # next step by this one's zone: on the cone sliding, inside it sticking
                     sliding = abs(f_t) >= SLIDE_RATIO * self.mu_c * f_n
@@ -131,12 +145,13 @@ class PushRun(PushReadout):
                                 kind="penetration",
                                 t=float(ts[k]),
                             )
-                    watch.update(float(ts[k]), True, 0.0)
+                    watch.seen()
                 else:  # geom poses in data are still those of the step's start
                     gap = mujoco.mj_geomDistance(m, d, fg, wg, 1e-3, None)
                     watch.update(float(ts[k]), False, gap)
-                err = math.hypot(*(d.qpos[fq : fq + 2] - targets[k]))
-                track_max = max(track_max, err)
+            err = fpos - targets
+            far = int(np.argmax((err * err).sum(axis=1)))
+            track_max = max(track_max, math.hypot(*err[far]))
             check_health(pm, d, float(t_out[i + 1]), speed_limit)
 
         r = self.rows

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
+from itertools import pairwise
 from typing import Any
 
 import mujoco
@@ -13,17 +15,31 @@ from pushpose.geometry import initial_pose, make_finger, make_object
 from pushpose.motion import FingerMotion
 from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
+from pushpose.trajectory import output_grid
 
 from .model import build_model, settle
 
-__all__ = ["raw_step_seconds"]
+__all__ = ["push_step_sizes", "raw_step_seconds"]
 
 
-def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int) -> float:
+def push_step_sizes(sc: Scenario, dt: float) -> list[tuple[float, int]]:
+    """The steps a push of ``sc`` takes at the requested ``dt`` (s): one (h s, count) per
+    output interval, h the largest step not above ``dt`` dividing the interval (as
+    :class:`~pushpose.engines.mujoco.stepping.PushRun` steps)."""
+    t_out = output_grid(sc.duration, sc.output_dt)
+    out = []
+    for a, b in pairwise(t_out):
+        n = max(1, math.ceil((b - a) / dt - 1e-9))
+        out.append(((b - a) / n, n))
+    return out
+
+
+def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = None) -> float:
     """Mean process CPU time (s) of one ``mj_step`` on the model a push of ``sc`` with the
-    full settings ``st`` builds, settled, over the push's first ``steps`` steps with the
-    finger's velocity set along its path (the push's own contacts: a model at rest solves
-    faster)."""
+    full settings ``st`` builds, settled, over the push's own steps (its first ``steps``
+    of them; all of them by default), each of the push's step size, with the finger's
+    velocity set along its path (the push's own contacts: a model at rest solves faster,
+    and the first steps, while the object starts, solve slower than the rest)."""
     obj, finger = make_object(sc.object, file=sc.source), make_finger(sc.finger)
     pm = build_model(
         obj,
@@ -41,12 +57,15 @@ def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int) -> float:
     )
     settle(pm, d, float(st["settle_time"]))
     m = pm.model
-    h = float(m.opt.timestep)
-    p = FingerMotion.from_segments(sc.motion).position(h * np.arange(steps + 1))
-    v = np.diff(p, axis=0) / h
+    hs = np.concatenate([np.full(n, h) for h, n in push_step_sizes(sc, float(st["dt"]))])
+    if steps is not None:
+        hs = hs[:steps]
+    t = np.concatenate([[0.0], np.cumsum(hs)])
+    v = np.diff(FingerMotion.from_segments(sc.motion).position(t), axis=0) / hs[:, None]
     fd = pm.finger_dof
     start = time.process_time()
-    for k in range(steps):
+    for k, h in enumerate(hs):
+        m.opt.timestep = h
         d.qvel[fd : fd + 2] = v[k]
         mujoco.mj_step(m, d)
-    return (time.process_time() - start) / steps
+    return (time.process_time() - start) / len(hs)

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
+from pushpose.engines.support import ELLIPSE_SIDES
 from pushpose.scenario import Scenario
 from pushpose.simulator import Setting
 from pushpose.trajectory import Trajectory
@@ -78,6 +79,14 @@ class PymunkSimulator(EngineSimulator):
             "than the true one, and the true contact depth is steered to 0, so drift never "
             "drops the contact for a step",
             minimum=0.0,
+        ),
+        Setting(
+            "ellipse_sides",
+            ELLIPSE_SIDES,
+            "",
+            "sides of the inscribed polygon pymunk collides for an ellipse (u and s are read "
+            "off the true ellipse; more sides: a finer facet normal)",
+            minimum=8,
         ),
         Setting("max_penetration", 2e-3, "m", "a true contact depth beyond this fails the run", minimum=0.0),
         REFERENCE_CHECK,

@@ -114,7 +114,7 @@ class PushSpace:
         # angle first: pymunk turns the body about its centre of gravity, keeping that fixed
         body.angle = th0
         body.position = (x0, y0)
-        outline = engine_outline(self.obj)
+        outline = engine_outline(self.obj, int(settings["ellipse_sides"]))
         poly = pymunk.Poly(body, [(float(p[0]), float(p[1])) for p in outline], radius=0.0)
         # the engine outline of an ellipse lies inside it: close the initial gap (< 2e-6 m)
         # so the finger touches the outline at t = 0, as it touches the true shape
