@@ -11,6 +11,7 @@ labels contacts and events alike. The host class provides ``obj`` (the object sh
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from typing import Any
 
 import numpy as np
@@ -19,9 +20,56 @@ from numpy.typing import NDArray
 from pushpose.geometry import PolygonShape
 from pushpose.trajectory import Event
 
-__all__ = ["ContactRows"]
+__all__ = ["ContactRows", "PolygonLookup"]
 
 Array = NDArray[np.float64]
+
+#: Polygons with at most this many vertices are looked up in plain Python floats
+#: (:class:`PolygonLookup`); larger ones through the shape's own numpy methods.
+LOOKUP_MAX_VERTICES = 64
+
+
+class PolygonLookup:
+    """One point at a time, in Python floats, what :class:`~pushpose.geometry.PolygonShape`
+    computes with numpy for arrays: the boundary parameter of a point (``s_of_point``), the
+    edge holding ``s`` (``edge_of``) and the nearest vertex. The same operations in the
+    same order, so the same numbers; for a few vertices this is many times faster than
+    numpy's per-call cost (an engine labels every output row)."""
+
+    def __init__(self, shape: PolygonShape):
+        self.vertices = [(float(x), float(y)) for x, y in shape.vertices]
+        self.tangents = [(float(x), float(y)) for x, y in shape.tangents]
+        self.S = [float(v) for v in shape.S]
+        self.lengths = [float(v) for v in np.diff(shape.S)]
+        self.perimeter = float(shape.perimeter)
+
+    def s_of_point(self, px: float, py: float) -> float:
+        """s (m) of the boundary point nearest (px, py) (body frame, m), in [0, perimeter)."""
+        best = math.inf
+        s_best = 0.0
+        for (vx, vy), (tx, ty), length, s0 in zip(
+            self.vertices, self.tangents, self.lengths, self.S, strict=False
+        ):
+            tau = min(max((px - vx) * tx + (py - vy) * ty, 0.0), length)
+            dx, dy = px - (vx + tau * tx), py - (vy + tau * ty)
+            dist = math.sqrt(dx * dx + dy * dy)
+            if dist < best:
+                best, s_best = dist, s0 + tau
+        return s_best % self.perimeter
+
+    def edge_of(self, s: float) -> int:
+        """Index k of the edge holding s (S[k] <= s < S[k+1])."""
+        return min(max(bisect_right(self.S, s) - 1, 0), len(self.vertices) - 1)
+
+    def nearest_vertex(self, px: float, py: float) -> tuple[int, float]:
+        """(index, distance m) of the vertex nearest (px, py), the first of equals."""
+        best, k_best = math.inf, 0
+        for k, (vx, vy) in enumerate(self.vertices):
+            dx, dy = vx - px, vy - py
+            dist = math.sqrt(dx * dx + dy * dy)
+            if dist < best:
+                best, k_best = dist, k
+        return k_best, best
 
 
 class ContactRows:
@@ -35,6 +83,20 @@ class ContactRows:
     mode_prev: str
     label_prev: str
 
+    def _lookup(self) -> PolygonLookup | None:
+        """The plain-float lookup of a small polygon object (built once per host), else None."""
+        obj = self.obj
+        cached = self.__dict__.get("_polygon_lookup")
+        if cached is not None and cached[0] is obj:
+            return cached[1]
+        look = (
+            PolygonLookup(obj)
+            if isinstance(obj, PolygonShape) and len(obj.vertices) <= LOOKUP_MAX_VERTICES
+            else None
+        )
+        self.__dict__["_polygon_lookup"] = (obj, look)
+        return look
+
     def feature(self, s: float, p_body: Array) -> tuple[str, str]:
         """Contact mode at boundary point ``p_body`` (parameter ``s``) and a label for events.
 
@@ -44,6 +106,12 @@ class ContactRows:
         if not isinstance(self.obj, PolygonShape):
             mode = self.obj.mode_at(s)
             return mode, mode
+        look = self._lookup()
+        if look is not None:
+            k, dist_k = look.nearest_vertex(float(p_body[0]), float(p_body[1]))
+            if dist_k <= self.vtol:
+                return "vertex", f"vertex {k}"
+            return "edge", f"edge {look.edge_of(s)}"
         dist = np.linalg.norm(self.obj.vertices - p_body, axis=1)
         k = int(np.argmin(dist))
         if dist[k] <= self.vtol:
@@ -82,8 +150,12 @@ class ContactRows:
         self.u_prev = u
         c, s_ = math.cos(th), math.sin(th)
         dx, dy = pos[0] - x, pos[1] - y
-        p_body = np.array([c * dx + s_ * dy, -s_ * dx + c * dy])
-        s_val = float(self.obj.s_of_point(p_body))
+        bx, by = c * dx + s_ * dy, -s_ * dx + c * dy
+        p_body = np.array([bx, by])
+        look = self._lookup()
+        s_val = (
+            look.s_of_point(float(bx), float(by)) if look is not None else float(self.obj.s_of_point(p_body))
+        )
         mode, label = self.feature(s_val, p_body)
         r["u"][i] = math.degrees(u)
         r["s"][i] = s_val

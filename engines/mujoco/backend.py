@@ -28,7 +28,8 @@ class MujocoSimulator(EngineSimulator):
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
         ("default", "default", {}, "feet, N = 256"),
-        ("best", "best", {"support_points": 1024}, "feet, N = 1024"),
+        # measured: reports/engines/best-recipes/ (worst max |du| per sweep, CPU per push)
+        ("best", "best", {"support_points": 1024, "dt": 5e-4}, "feet, N = 1024, dt = 0.5 ms"),
         ("naive", "naive", {"support": "spheres"}, "spheres rigid on the object"),
     )
 

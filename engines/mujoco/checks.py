@@ -28,8 +28,9 @@ def check_health(pm: MujocoModel, data: mujoco.MjData, t: float, speed_limit: fl
     ``kind`` is ``"nan"`` for bad or non-finite values, ``"unstable"`` for full contact or
     constraint buffers and for an object faster than ``speed_limit`` (m/s).
     """
+    counts = data.warning.number
     for warning, kind in _BAD_WARNINGS:
-        if data.warning[warning].number > 0:
+        if counts[warning] > 0:
             raise BackendError(f"MuJoCo raised {warning.name} by t = {t:.6g} s", kind=kind, t=t)
     if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
         raise BackendError(f"the MuJoCo state is not finite at t = {t:.6g} s", kind="nan", t=t)

@@ -66,18 +66,22 @@ class PushReadout(ContactRows):
             return 0.0, 0.0
         contact = d.contact
         geoms = contact.geom[j:ncon].tolist()
-        frames = contact.frame[j:ncon]
+        frames = contact.frame[j:ncon].tolist()  # rows of 9: normal (geom1 -> geom2), tangents
         wall = self.pm.wall_geom
         normal = tangential = 0.0
         for k, g in enumerate(geoms):
             mujoco.mj_contactForce(m, d, j + k, f6)
-            frame = frames[k].reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
-            # the force in the frame acts on geom2; n points from the finger to the walls
+            a, b, c = f6[0], f6[1], f6[2]
+            n0, n1, n2, t0, t1, t2, u0, u1, u2 = frames[k]
+            # the force in the contact frame acts on geom2; n points from the finger to the
+            # walls: the force on the walls in world axes, frame^T f (x, y only), and n
             sign = 1.0 if g[1] == wall else -1.0
-            f_wall = sign * (frame.T @ f6[:3])
-            n = sign * frame[0]
-            normal += float(f_wall @ n)
-            tangential += float(f_wall[1] * n[0] - f_wall[0] * n[1])  # f . (z x n)
+            fx = sign * (n0 * a + t0 * b + u0 * c)
+            fy = sign * (n1 * a + t1 * b + u1 * c)
+            fz = sign * (n2 * a + t2 * b + u2 * c)
+            nx, ny, nz = sign * n0, sign * n1, sign * n2
+            normal += fx * nx + fy * ny + fz * nz
+            tangential += fy * nx - fx * ny  # f . (z x n)
         return normal, tangential
 
     def step_contacts(self, forces: bool) -> tuple[int, float, float, float]:
@@ -98,7 +102,7 @@ class PushReadout(ContactRows):
         d = self.d
         ncon = d.ncon
         j = self.finger_first()
-        if j and np.any(d.contact.geom[:j] == self.pm.finger_geom):
+        if j and (d.contact.geom[:j] == self.pm.finger_geom).any():
             raise BackendError(
                 f"MuJoCo listed a finger contact before a support contact at t = {d.time:.6g} s",
                 kind="numerical",
@@ -107,7 +111,8 @@ class PushReadout(ContactRows):
         if j == ncon:
             return 0, np.zeros(3), 0.0, 0.0
         normal, tangential = self.finger_forces(j)
-        return ncon - j, d.contact.pos[j:ncon].mean(axis=0), normal, tangential
+        pos = d.contact.pos[j:ncon]
+        return ncon - j, pos[0].copy() if ncon - j == 1 else pos.mean(axis=0), normal, tangential
 
     def record(self, i: int, t: float) -> None:
         """Fill output row ``i`` (time ``t``) from the current state, after an ``mj_forward``.

@@ -26,7 +26,8 @@ class PymunkSimulator(EngineSimulator):
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
         ("default", "default", {}, "implicit support friction, N = 1024"),
-        ("best", "best", {"support_points": 4096}, "implicit, N = 4096"),
+        # measured: reports/engines/best-recipes/ (worst max |du| per sweep, CPU per push)
+        ("best", "best", {"dt": 1e-4, "ellipse_sides": 2048}, "implicit, N = 1024, dt = 0.1 ms, 2048-gon ellipse"),
         ("naive", "naive", {"support": "pivots", "support_points": 256}, "pivot joints"),
     )
     settings = (
@@ -130,7 +131,7 @@ class PymunkSimulator(EngineSimulator):
         return None
 
     @classmethod
-    def raw_step_seconds(cls, scenario: Scenario, steps: int = 300, **overrides: Any) -> float:
+    def raw_step_seconds(cls, scenario: Scenario, steps: int | None = None, **overrides: Any) -> float:
         """CPU time (s) of one bare ``Space.step`` (with its support-friction callback) on the
         push model of ``scenario`` with these settings
         (see :mod:`pushpose.engines.pymunk.timing`), the denominator of the overhead."""

@@ -119,11 +119,14 @@ class PushRun(PushSpace):
         lx = ly = 0.0
         mode = mode_last
 
+        path = self.P.tolist()  # the prescribed finger path as Python floats, (n_steps + 2) x 2
+        fx, fy = fbody.position
         for k in range(1, self.n_steps + 1):
             self.k = k
-            # the mean velocity over the step: the position update lands on P(t_k)
-            fx, fy = fbody.position
-            fbody.velocity = ((self.P[k][0] - fx) / dt, (self.P[k][1] - fy) / dt)
+            # the mean velocity over the step: the position update lands on P(t_k); (fx, fy)
+            # is the finger's position, read after the last step
+            px_, py_ = path[k]
+            fbody.velocity = ((px_ - fx) / dt, (py_ - fy) / dt)
             self.geometry = None
             space.step(dt)
             t = k * dt
@@ -135,7 +138,6 @@ class PushRun(PushSpace):
             ang = body.angle
             check_state(t, bx, by, vx, vy, w, ang, v_cap, radius)
             fx, fy = fbody.position
-            px_, py_ = self.P[k]
             track_max = max(track_max, math.hypot(fx - px_, fy - py_))
             at_rest = vx == 0.0 and vy == 0.0 and w == 0.0
             if at_rest and moving:

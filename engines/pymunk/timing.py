@@ -15,14 +15,15 @@ from .stepping import PushRun
 __all__ = ["raw_step_seconds"]
 
 
-def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int) -> float:
+def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = None) -> float:
     """Mean process CPU time (s) of one ``Space.step`` on the push model of ``sc`` with the
-    full settings ``st``, over the push's first ``steps`` steps (at most the push's), the
+    full settings ``st``, over the push's first ``steps`` steps (all of the push's by
+    default, and at most those: the overhead's two sides then time the same steps), the
     finger's body velocity set to reach its path as in a push. The object's velocity
     callback, which solves the support friction, is part of that model's step."""
     run = PushRun(sc, st)
     space, dt = run.space, run.dt
-    steps = min(steps, run.n_steps)
+    steps = run.n_steps if steps is None else min(steps, run.n_steps)
     fb = run.fbody
     start = time.process_time()
     for k in range(1, steps + 1):
