@@ -1,0 +1,44 @@
+"""pymunk's ellipse is the polygon it collides: its facets limit the agreement on ellipses.
+
+Oracle: the analytic model of the true ellipse. On the disc-ellipse sweep's worst sample at
+defaults (sample 18, measured 0.403 deg with the 128-gon and 0.022 deg with a 2048-gon:
+reports/engines/best-recipes/), the error falls with the polygon's sides, while time step
+and support points leave it (0.403 deg at N = 4096 and at dt = 0.1 ms, same file).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from pushpose.registry import make_backend
+from pushpose.scenario import load_scenario
+from pushpose.studies.compare import agreement
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def worst_sample():
+    sc = load_scenario(ROOT / "scenarios" / "disc-ellipse.toml")
+    sample = [s for _, s in sc.samples()][18]
+    return sample, make_backend("analytic").run(sample).to_dataframe()
+
+
+def _u_max(sample, ref, **settings) -> float:
+    return agreement(ref, make_backend("pymunk", **settings).run(sample).to_dataframe())["u_max_deg"]
+
+
+def test_more_ellipse_sides_bring_pymunk_to_the_true_ellipse(worst_sample):
+    sample, ref = worst_sample
+    coarse = _u_max(sample, ref)  # the 128-gon
+    fine = _u_max(sample, ref, ellipse_sides=2048)
+    assert coarse > 0.3  # the facets' error, well above the 0.1 deg of the best recipe
+    assert fine < 0.05
+    assert fine < coarse / 8
+
+
+def test_ellipse_sides_below_a_polygon_are_refused():
+    with pytest.raises(Exception, match="ellipse_sides"):
+        make_backend("pymunk", ellipse_sides=4)
