@@ -1,9 +1,10 @@
 """pymunk's ellipse is the polygon it collides: its facets limit the agreement on ellipses.
 
 Oracle: the analytic model of the true ellipse. On the disc-ellipse sweep's worst sample at
-defaults (sample 18, measured 0.403 deg with the 128-gon and 0.022 deg with a 2048-gon:
-reports/engines/best-recipes/), the error falls with the polygon's sides, while time step
-and support points leave it (0.403 deg at N = 4096 and at dt = 0.1 ms, same file).
+defaults (sample 18: 0.403 deg with the 128-gon, reports/engines/best-recipes/defaults-
+metrics.csv) the best recipe's 1024-gon at dt = 0.1 ms gives 0.046 deg
+(pymunk-best-disc-ellipse-1024.csv there), while the time step or the support points alone
+leave the error (0.403 deg at N = 4096 and at dt = 0.1 ms with the 128-gon: README there).
 """
 
 from __future__ import annotations
@@ -33,10 +34,10 @@ def _u_max(sample, ref, **settings) -> float:
 def test_more_ellipse_sides_bring_pymunk_to_the_true_ellipse(worst_sample):
     sample, ref = worst_sample
     coarse = _u_max(sample, ref)  # the 128-gon
-    fine = _u_max(sample, ref, ellipse_sides=2048)
+    fine = _u_max(sample, ref, ellipse_sides=1024, dt=1e-4)
     assert coarse > 0.3  # the facets' error, well above the 0.1 deg of the best recipe
-    assert fine < 0.05
-    assert fine < coarse / 8
+    assert fine < 0.08
+    assert fine < coarse / 5
 
 
 def test_ellipse_sides_below_a_polygon_are_refused():

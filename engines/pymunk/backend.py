@@ -27,7 +27,7 @@ class PymunkSimulator(EngineSimulator):
     scorecard_recipes = (
         ("default", "default", {}, "implicit support friction, N = 1024"),
         # measured: reports/engines/best-recipes/ (worst max |du| per sweep, CPU per push)
-        ("best", "best", {"dt": 1e-4, "ellipse_sides": 2048}, "implicit, dt = 0.1 ms, 2048-gon"),
+        ("best", "best", {"dt": 1e-4, "ellipse_sides": 1024}, "implicit, dt = 0.1 ms, 1024-gon"),
         ("naive", "naive", {"support": "pivots", "support_points": 256}, "pivot joints"),
     )
     settings = (
