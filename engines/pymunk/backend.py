@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
+from pushpose.engines.support import ELLIPSE_SIDES
 from pushpose.scenario import Scenario
 from pushpose.simulator import Setting
 from pushpose.trajectory import Trajectory
@@ -25,7 +26,8 @@ class PymunkSimulator(EngineSimulator):
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
         ("default", "default", {}, "implicit support friction, N = 1024"),
-        ("best", "best", {"support_points": 4096}, "implicit, N = 4096"),
+        # measured: reports/engines/best-recipes/ (worst max |du| per sweep, CPU per push)
+        ("best", "best", {"dt": 1e-4, "ellipse_sides": 1024}, "implicit, dt = 0.1 ms, 1024-gon"),
         ("naive", "naive", {"support": "pivots", "support_points": 256}, "pivot joints"),
     )
     settings = (
@@ -79,6 +81,14 @@ class PymunkSimulator(EngineSimulator):
             "drops the contact for a step",
             minimum=0.0,
         ),
+        Setting(
+            "ellipse_sides",
+            ELLIPSE_SIDES,
+            "",
+            "sides of the inscribed polygon pymunk collides for an ellipse (u and s are read "
+            "off the true ellipse; more sides: a finer facet normal)",
+            minimum=8,
+        ),
         Setting("max_penetration", 2e-3, "m", "a true contact depth beyond this fails the run", minimum=0.0),
         REFERENCE_CHECK,
     )
@@ -121,7 +131,7 @@ class PymunkSimulator(EngineSimulator):
         return None
 
     @classmethod
-    def raw_step_seconds(cls, scenario: Scenario, steps: int = 300, **overrides: Any) -> float:
+    def raw_step_seconds(cls, scenario: Scenario, steps: int | None = None, **overrides: Any) -> float:
         """CPU time (s) of one bare ``Space.step`` (with its support-friction callback) on the
         push model of ``scenario`` with these settings
         (see :mod:`pushpose.engines.pymunk.timing`), the denominator of the overhead."""
