@@ -175,6 +175,23 @@ def test_without_pybullet_the_backend_is_listed_unavailable_with_the_hint():
     assert out.stdout.strip().endswith("ok")
 
 
+def test_pushpose_backends_prints_no_pybullet_build_line():
+    """pybullet's C import writes "pybullet build time: ..." to descriptor 1; the backend's
+    import silences it, so ``pushpose backends`` (which imports every engine to read its
+    version) prints only its table, bullet listed as available."""
+    code = "import sys; from pushpose.cli import main; sys.exit(main(['backends']))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180)
+    assert out.returncode == 0, out.stderr
+    assert "build time" not in out.stdout, out.stdout
+    line = [ln for ln in out.stdout.splitlines() if ln.split()[:1] == ["bullet"]]
+    assert line and "unavailable" not in line[0], out.stdout
+    # the oracle that the line exists to be silenced: a bare import prints it
+    bare = subprocess.run(
+        [sys.executable, "-c", "import pybullet"], capture_output=True, text=True, timeout=120
+    )
+    assert "pybullet build time" in bare.stdout
+
+
 def test_import_pushpose_does_not_import_pybullet():
     code = "import sys, pushpose, pushpose.registry; print('pybullet' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)

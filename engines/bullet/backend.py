@@ -5,13 +5,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import pybullet as pb
-
 from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
 from pushpose.geometry import DiscFinger, make_finger, make_object
 from pushpose.scenario import Scenario
 from pushpose.trajectory import Trajectory
 
+from ._pybullet import pb
 from .settings import SETTINGS
 from .stepping import PushRun
 

@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pybullet as pb
 from numpy.typing import NDArray
 
 from pushpose.engines.support import engine_outline
@@ -37,6 +36,7 @@ from pushpose.errors import BackendError
 from pushpose.geometry import DiscFinger, ObjectShape
 from pushpose.pressure import SupportPressure
 
+from ._pybullet import pb
 from .settings import BODY_Z, MAX_LINKS, SUPPORT_RADIUS, TINY_MASS, WALL_HALF
 from .support import bullet_support
 
@@ -138,6 +138,7 @@ def build_world(
             fixedTimeStep=dt,
             numSubSteps=0,
             numSolverIterations=int(settings["iterations"]),
+            solverResidualThreshold=float(settings["residual_threshold"]),
             enableConeFriction=int(bool(settings["cone"]) and support != "box"),
             deterministicOverlappingPairs=1,
             physicsClientId=cid,

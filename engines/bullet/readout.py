@@ -14,10 +14,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pybullet as pb
 
 from pushpose.geometry import ObjectShape
 
+from ._pybullet import pb
 from .model import BulletModel
 
 __all__ = ["contact_forces", "finger_position", "nearest_contact", "object_state"]

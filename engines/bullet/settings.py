@@ -60,6 +60,13 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting("foot_max_force", 100.0, "N", "force bound of the motors holding a foot's slides", minimum=0.0),
     Setting("iterations", 50, "", "Bullet's solver iterations per step (numSolverIterations)", minimum=1),
+    Setting(
+        "residual_threshold",
+        1e-7,
+        "",
+        "Bullet's solverResidualThreshold: the solver stops iterating when the residual falls below it",
+        minimum=0.0,
+    ),
     Setting("finger_mass", 1e5, "kg", "mass of the velocity-driven finger links", minimum=1e-6),
     Setting(
         "collision_margin",

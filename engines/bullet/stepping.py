@@ -14,7 +14,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import pybullet as pb
 
 from pushpose.geometry import DiscFinger, ObjectShape, PolygonShape, initial_pose
 from pushpose.motion import FingerMotion
@@ -22,6 +21,7 @@ from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
 from pushpose.trajectory import Event, Trajectory, output_grid
 
+from ._pybullet import pb
 from .checks import check_penetration, check_state
 from .model import BulletModel, build_world
 from .readout import contact_forces, finger_position, nearest_contact, object_state

@@ -7,12 +7,12 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import pybullet as pb
 
 from pushpose.geometry import initial_pose, make_finger, make_object
 from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
 
+from ._pybullet import pb
 from .model import build_world
 from .stepping import PushRun
 
