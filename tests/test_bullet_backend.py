@@ -13,6 +13,7 @@ import dataclasses
 import math
 import subprocess
 import sys
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -24,10 +25,11 @@ from conftest import SCENARIOS  # noqa: E402
 from pushpose.conformance import check_backend  # noqa: E402
 from pushpose.engines.bullet import SETTINGS, BulletSimulator, build_world, gauss_support  # noqa: E402
 from pushpose.engines.bullet.stepping import PushRun  # noqa: E402
+from pushpose.engines.bullet.support import bullet_support, polar_support, radon_support  # noqa: E402
 from pushpose.errors import BackendError  # noqa: E402
-from pushpose.geometry import DiscFinger, PolygonShape  # noqa: E402
+from pushpose.geometry import DiscFinger, EllipseShape, PolygonShape  # noqa: E402
 from pushpose.registry import make_backend  # noqa: E402
-from pushpose.scenario import load_scenario  # noqa: E402
+from pushpose.scenario import PressureSpec, load_scenario  # noqa: E402
 
 TRI = PolygonShape.from_listed(np.array([[0.0, 0.0], [0.12, 0.0], [0.04, 0.09]]))
 HEX = PolygonShape.from_listed(
@@ -58,10 +60,73 @@ def test_gauss_feet_integrate_the_second_moment_exactly(shape, n):
     assert w @ (pts * pts).sum(1) == pytest.approx(shape.gyration_sq, rel=1e-12)
 
 
+def _poly(pts, w, i, j):
+    return float(w @ (pts[:, 0] ** i * pts[:, 1] ** j))
+
+
+@pytest.mark.parametrize("shape", [TRI, HEX])
+def test_radon_feet_are_exact_to_degree_five(shape):
+    # a rule exact to degree 5 gives every subdivision the same moments up to degree 5
+    # (the finer rule as the oracle), the second moment is the closed-form eta^2, and a
+    # degree-6 moment differs between subdivisions (the check can fail)
+    pts, w = radon_support(shape, 7 * (len(shape.vertices) - 2))
+    fine, wf = radon_support(shape, 7 * 9 * (len(shape.vertices) - 2))
+    assert len(wf) == 9 * len(w) and w.sum() == pytest.approx(1.0, abs=1e-12)
+    assert np.allclose(w @ pts, 0.0, atol=1e-15)
+    assert w @ (pts * pts).sum(1) == pytest.approx(shape.gyration_sq, rel=1e-12)
+    r = shape.radius()
+    for deg in range(6):
+        for i in range(deg + 1):
+            assert _poly(pts, w, i, deg - i) == pytest.approx(_poly(fine, wf, i, deg - i), abs=1e-12 * r**deg)
+    assert abs(_poly(pts, w, 6, 0) - _poly(fine, wf, 6, 0)) > 1e-9 * r**6
+
+
+def test_polar_feet_on_an_ellipse_integrate_its_moments():
+    # closed forms over the ellipse (per unit area): <x^2 + y^2> = (a^2 + b^2) / 4,
+    # <x^4> = a^4 / 8, <x^2 y^2> = a^2 b^2 / 24; 3 radii (degree 5 in r) x 12 angles
+    e = EllipseShape(0.05, 0.03)
+    pts, w = polar_support(e, 36)
+    assert len(w) == 36 and w.sum() == pytest.approx(1.0, abs=1e-12)
+    assert np.allclose(w @ pts, 0.0, atol=1e-17)
+    assert w @ (pts * pts).sum(1) == pytest.approx(e.gyration_sq, rel=1e-12)
+    assert _poly(pts, w, 4, 0) == pytest.approx(e.a**4 / 8, rel=1e-12)
+    assert _poly(pts, w, 2, 2) == pytest.approx(e.a**2 * e.b**2 / 24, rel=1e-12)
+
+
+def test_bullet_on_its_feet_is_the_analytic_model_on_the_same_points():
+    # the backend's own dynamics, quadrature aside: the analytic model with the feet's
+    # points and loads as its support (plane.pressure kind "points") is the oracle.
+    # Measured 0.004-0.010 deg on Figure 5 samples 3, 4, 39 and 0.044 deg here (s0 = 5 cm),
+    # growing to the end of the push (reports/engines/bullet_error_split.txt); the
+    # quadrature's share on those samples is 0.1-0.6 deg
+    sc = _fig5(0.05)
+    obj = TRI
+    pts, w = bullet_support(obj, None, 36)
+    spec = PressureSpec(kind="points", points=tuple(map(tuple, pts)), weights=tuple(w))
+    same = dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, pressure=spec))
+    traj = BulletSimulator().run(sc)
+    ref = make_backend("analytic").run(same)
+    both = (traj.contact != "none") & (ref.contact != "none")
+    assert both.sum() > 0.9 * len(both)
+    assert np.abs(traj.u[both] - ref.u[both]).max() < 0.1
+    assert np.abs(traj.pose[:, 2] - ref.pose[:, 2]).max() < 0.1
+
+
+def _coulomb(pts, w, twist, th):
+    """Coulomb's (ax, ay, alpha) of the points at body-frame ``twist``, heading ``th``."""
+    c, s = math.cos(th), math.sin(th)
+    pw = pts @ np.array([[c, s], [-s, c]])
+    vel = np.stack([twist[0] - twist[2] * pw[:, 1], twist[1] + twist[2] * pw[:, 0]], axis=1)
+    f = -MU * G * M * w[:, None] * vel / np.linalg.norm(vel, axis=1)[:, None]
+    torque = float((pw[:, 0] * f[:, 1] - pw[:, 1] * f[:, 0]).sum())
+    return np.array([*(f.sum(0) / M), torque / (M * TRI.gyration_sq)])
+
+
 def _friction_acceleration(support: str, twist: np.ndarray, steps: int = 5):
     """(Bullet's mean acceleration over ``steps`` steps from the body-frame ``twist``
-    (vx, vy, omega) with the finger far away, Coulomb's for the same points at the mean
-    twist), each (ax, ay, alpha) in m/s^2 and rad/s^2."""
+    (vx, vy, omega) with the finger far away, Coulomb's for the same points averaged over
+    the steps, each step at its mean twist and heading), each (ax, ay, alpha) in m/s^2
+    and rad/s^2."""
     st = _settings(support=support)
     bm = build_world(
         TRI, st, mass=M, plane_mu=MU, g=G, finger=DiscFinger(radius=0.01), contact_mu=0.0, pressure=None
@@ -73,28 +138,28 @@ def _friction_acceleration(support: str, twist: np.ndarray, steps: int = 5):
         for j in range(3):
             pb.resetJointState(bm.body, j, 0.0, float(twist[j]), physicsClientId=bm.cid)
         far = np.array([1.0, 0.0])
+        states = [(np.array(twist, dtype=float), 0.0)]
         for _ in range(steps):
             run._drive(bm, far, np.zeros(2))
             pb.stepSimulation(physicsClientId=bm.cid)
-        v = np.array([pb.getJointState(bm.body, j, physicsClientId=bm.cid)[1] for j in range(3)])
-        th = pb.getJointState(bm.body, 2, physicsClientId=bm.cid)[0]
+            js = [pb.getJointState(bm.body, j, physicsClientId=bm.cid) for j in range(3)]
+            states.append((np.array([q[1] for q in js]), js[2][0]))
         pts, w = bm.points, bm.weights
     finally:
         bm.close()
-    a = (v - twist) / (steps * st["dt"])
-    mean = 0.5 * (v + twist)
-    c, s = math.cos(0.5 * th), math.sin(0.5 * th)
-    pw = pts @ np.array([[c, s], [-s, c]])
-    vel = np.stack([mean[0] - mean[2] * pw[:, 1], mean[1] + mean[2] * pw[:, 0]], axis=1)
-    f = -MU * G * M * w[:, None] * vel / np.linalg.norm(vel, axis=1)[:, None]
-    torque = float((pw[:, 0] * f[:, 1] - pw[:, 1] * f[:, 0]).sum())
-    return a, np.array([*(f.sum(0) / M), torque / (M * TRI.gyration_sq)])
+    a = (states[-1][0] - states[0][0]) / (steps * st["dt"])
+    expected = np.mean(
+        [_coulomb(pts, w, 0.5 * (v0 + v1), 0.5 * (t0 + t1)) for (v0, t0), (v1, t1) in pairwise(states)],
+        axis=0,
+    )
+    return a, expected
 
 
 @pytest.mark.parametrize("twist", [(0.1, 0.0, 0.0), (0.0, 0.0, 3.0), (0.1, 0.0, 3.0), (0.05, 0.08, -2.0)])
 def test_feet_friction_is_coulomb_of_their_points(twist):
-    # measured: within 0.5 % of the wrench's size (the expected side uses the mean twist
-    # over the 5 steps, a first-order estimate of what the engine integrates)
+    # within 1 % of the wrench's size (the expected side is Coulomb's at each step's mean
+    # twist and heading, averaged over the 5 steps: a second-order estimate of what the
+    # engine integrates, whose error grows as a foot nears the centre of rotation)
     a, expected = _friction_acceleration("feet", np.array(twist))
     scale = np.abs(expected).max()
     assert np.abs(a - expected).max() < 0.01 * scale
@@ -176,20 +241,21 @@ def test_without_pybullet_the_backend_is_listed_unavailable_with_the_hint():
 
 
 def test_pushpose_backends_prints_no_pybullet_build_line():
-    """pybullet's C import writes "pybullet build time: ..." to descriptor 1; the backend's
-    import silences it, so ``pushpose backends`` (which imports every engine to read its
-    version) prints only its table, bullet listed as available."""
+    """pybullet's C import writes "pybullet build time: ..." (to descriptor 1 on a
+    terminal, 2 into a pipe); the backend's import silences both, so ``pushpose backends``
+    (which imports every engine to read its version) prints only its table, bullet
+    listed as available."""
     code = "import sys; from pushpose.cli import main; sys.exit(main(['backends']))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180)
     assert out.returncode == 0, out.stderr
-    assert "build time" not in out.stdout, out.stdout
+    assert "pybullet build time" not in out.stdout + out.stderr, out.stdout + out.stderr
     line = [ln for ln in out.stdout.splitlines() if ln.split()[:1] == ["bullet"]]
     assert line and "unavailable" not in line[0], out.stdout
     # the oracle that the line exists to be silenced: a bare import prints it
     bare = subprocess.run(
         [sys.executable, "-c", "import pybullet"], capture_output=True, text=True, timeout=120
     )
-    assert "pybullet build time" in bare.stdout
+    assert "pybullet build time" in bare.stdout + bare.stderr
 
 
 def test_import_pushpose_does_not_import_pybullet():

@@ -24,8 +24,15 @@ class BulletSimulator(EngineSimulator):
     settings = (*SETTINGS, REFERENCE_CHECK)
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
-        ("default", "default", {}, "feet on x, y, z slides, cone friction, N = 36, dt = 1 ms"),
-        ("best", "best", {"dt": 5e-4}, "feet, N = 36 (Bullet's link cap), dt = 0.5 ms"),
+        (
+            "default",
+            "default",
+            {},
+            "feet on x, y, z slides, cone friction, Radon 7-point feet (N <= 36; polar rule on "
+            "an ellipse), dt = 1 ms",
+        ),
+        ("best", "best", {"dt": 5e-4}, "the default feet, dt = 0.5 ms"),
+        ("gauss", "alternative", {"quadrature": "gauss"}, "earlier 3-point Gauss feet (36 on a triangle)"),
         ("feet_z", "naive", {"support": "feet_z"}, "feet on z slides only (biased friction direction)"),
         ("box", "naive", {"support": "box"}, "one prism on the ground, pyramid friction"),
     )
@@ -49,7 +56,8 @@ class BulletSimulator(EngineSimulator):
             feet = "Bullet feet on local x, y slides held by motors and a z slide"
         else:
             feet = "Bullet feet on z slides only (MuJoCo's construction; biased friction direction)"
-        return f"{feet}, {cone} friction, N <= {st['support_points']}, dt = {st['dt']:g} s"
+        rule = "Radon 7-point" if st["quadrature"] == "radon" else "3-point Gauss"
+        return f"{feet}, {cone} friction, {rule} support, N <= {st['support_points']}, dt = {st['dt']:g} s"
 
     def unsupported(self, scenario: Scenario) -> str | None:
         if scenario.finger.shape != "disc":

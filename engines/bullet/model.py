@@ -111,8 +111,8 @@ def _multibody(
     )
 
 
-def _walls_shape(cid: int, shape: ObjectShape, half: float) -> int:
-    outline = engine_outline(shape)
+def _walls_shape(cid: int, shape: ObjectShape, half: float, sides: int) -> int:
+    outline = engine_outline(shape, sides)
     verts = [[float(p[0]), float(p[1]), z] for z in (-half, half) for p in outline]
     return pb.createCollisionShape(pb.GEOM_MESH, vertices=verts, physicsClientId=cid)
 
@@ -162,7 +162,7 @@ def build_world(
 def _box(cid, shape, settings, mass, plane_mu, pressure, floor) -> BulletModel:
     # the prism stands on the floor: its frame at the walls' mid-height BODY_Z... but for a
     # box the walls reach the floor, so the prism is 2 BODY_Z high
-    walls = _walls_shape(cid, shape, BODY_Z)
+    walls = _walls_shape(cid, shape, BODY_Z, int(settings["ellipse_sides"]))
     com = np.zeros(2) if pressure is None else np.asarray(pressure.com, dtype=float)
     gyr = shape.gyration_sq if pressure is None else pressure.gyration_sq
     body = pb.createMultiBody(
@@ -186,7 +186,9 @@ def _box(cid, shape, settings, mass, plane_mu, pressure, floor) -> BulletModel:
 
 
 def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> BulletModel:
-    points, weights = bullet_support(shape, pressure, int(settings["support_points"]))
+    points, weights = bullet_support(
+        shape, pressure, int(settings["support_points"]), str(settings["quadrature"])
+    )
     n = len(weights)
     per_foot = 3 if support == "feet" else 1
     if 3 + per_foot * n > MAX_LINKS:
@@ -203,7 +205,7 @@ def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> 
     else:
         mf = mass * weights * (1.0 - 1e-3)  # the object link keeps a little mass
         chain = 0.0
-    walls = _walls_shape(cid, shape, WALL_HALF)
+    walls = _walls_shape(cid, shape, WALL_HALF, int(settings["ellipse_sides"]))
     sphere = pb.createCollisionShape(pb.GEOM_SPHERE, radius=SUPPORT_RADIUS, physicsClientId=cid)
     m_feet = mf + chain
     m_obj = mass - 2 * TINY_MASS - float(m_feet.sum())

@@ -33,10 +33,20 @@ SETTINGS: tuple[Setting, ...] = (
         "support_points",
         36,
         "",
-        "requested number of support points (3 Gauss points per sub-triangle of a polygon, "
-        "at least 3 per fan triangle; the actual N is in meta['support_points']; at most 41 "
-        "with 'feet')",
+        "requested number of support points (at most this many: 7 k^2 per fan triangle of a "
+        "polygon with 'radon', 3 k^2 with 'gauss', at least one sub-triangle each; the "
+        "actual N is in meta['support_points']; at most 41 with 'feet')",
         minimum=1,
+    ),
+    Setting(
+        "quadrature",
+        "radon",
+        "",
+        "the feet's support rule: 'radon' (Radon's degree-5 7-point rule on k^2 sub-triangles "
+        "of the fan from vertex 0; an ellipse a polar Gauss-Jacobi x equal-angle rule) or "
+        "'gauss' (the earlier 3-point Gauss rule on the fan about the centroid; midpoint "
+        "cells on an ellipse)",
+        choices=("radon", "gauss"),
     ),
     Setting(
         "cone",
@@ -68,6 +78,15 @@ SETTINGS: tuple[Setting, ...] = (
         minimum=0.0,
     ),
     Setting("finger_mass", 1e5, "kg", "mass of the velocity-driven finger links", minimum=1e-6),
+    Setting(
+        "ellipse_sides",
+        512,
+        "",
+        "sides of the inscribed polygon (equal parameter steps) that is an ellipse's walls "
+        "(128 facets put the contact normal off near the ends: 0.59 deg against 0.26 deg "
+        "on disc-ellipse sample 4, reports/engines/bullet_error_split.txt)",
+        minimum=8,
+    ),
     Setting(
         "collision_margin",
         1e-6,

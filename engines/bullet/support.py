@@ -1,10 +1,22 @@
-"""Support points for the Bullet feet: Gauss points of a polygon's sub-triangles.
+"""Support points for the Bullet feet: few points, so a quadrature of high degree.
 
-Bullet's multibody caps the number of links, so the feet must be few: a polygon is cut into
-the fan of triangles about its centroid, each fan triangle into k^2 congruent sub-triangles,
-and each sub-triangle carries the 3-point Gauss rule (barycentric (2/3, 1/6, 1/6) and its
-permutations, exact for quadratics), each point a third of the sub-triangle's area. An
-ellipse uses :func:`pushpose.engines.support.support_points` (midpoint cells).
+Bullet's multibody caps the number of links, so the feet must be few (at most 41), and how
+well they stand for the distributed support decides the push: Bullet on the very points of
+its feet agrees with the analytic model on the same points to a few hundredths of a
+degree, so the quadrature's error is the backend's (``reports/engines/bullet_error_split.txt``).
+
+* ``"radon"`` (default, :func:`radon_support`): a polygon is cut into the fan of triangles
+  from vertex 0, each into k^2 congruent sub-triangles (k the largest that fits the
+  requested n), each carrying Radon's 7-point rule (exact for polynomials of degree 5,
+  positive weights, all points inside). An ellipse gets :func:`polar_support`, the affine
+  image of a polar rule on the unit disc: Gauss-Jacobi nodes in r (weight r, exact to
+  degree 2 n_r - 1) times n_phi equally spaced angles (exact for trigonometric degree
+  n_phi - 1).
+* ``"gauss"`` (the earlier rule, :func:`gauss_support`): the fan of triangles about the
+  centroid, each cut into k^2 sub-triangles carrying the 3-point Gauss rule (exact for
+  quadratics); an ellipse uses :func:`pushpose.engines.support.support_points` (midpoint
+  cells).
+
 A non-uniform pressure reweights the points (linear density) or replaces them (explicit
 points), as :func:`pushpose.engines.support.pressure_support` does.
 """
@@ -17,13 +29,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pushpose.engines.support import support_points
-from pushpose.geometry import ObjectShape, PolygonShape
+from pushpose.geometry import EllipseShape, ObjectShape, PolygonShape
 
-__all__ = ["bullet_support", "gauss_support"]
+__all__ = ["RADON7", "bullet_support", "gauss_support", "polar_support", "radon_support"]
 
 Array = NDArray[np.float64]
 
 _BARY = np.array([[2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
+
+
+def _radon7() -> tuple[Array, Array]:
+    a1, a2 = (6 - math.sqrt(15)) / 21, (6 + math.sqrt(15)) / 21
+    w1, w2 = (155 - math.sqrt(15)) / 1200, (155 + math.sqrt(15)) / 1200
+    bary = [[1 / 3, 1 / 3, 1 / 3]]
+    for a in (a1, a2):
+        bary += [[a, a, 1 - 2 * a], [a, 1 - 2 * a, a], [1 - 2 * a, a, a]]
+    return np.array(bary), np.array([9 / 40, w1, w1, w1, w2, w2, w2])
+
+
+#: Radon's 7-point rule on a triangle: barycentric points (7, 3) and weights (7,) summing
+#: to 1, exact for polynomials of degree 5.
+RADON7 = _radon7()
 
 
 def gauss_support(shape: PolygonShape, n: int) -> tuple[Array, Array]:
@@ -50,13 +76,70 @@ def gauss_support(shape: PolygonShape, n: int) -> tuple[Array, Array]:
     return points - weights @ points, weights
 
 
-def bullet_support(shape: ObjectShape, pressure, n: int) -> tuple[Array, Array]:
-    """Support points (N, 2) and weights (N,) under the resolved ``pressure`` (None: uniform)."""
+def _sub_triangles(a: Array, b: Array, c: Array, k: int):
+    """The k^2 congruent sub-triangles (3, 2) of triangle (a, b, c)."""
+    for i in range(k):
+        for j in range(k - i):
+            tris = [((i, j), (i + 1, j), (i, j + 1))]
+            if i + j < k - 1:
+                tris.append(((i + 1, j), (i + 1, j + 1), (i, j + 1)))
+            for tri in tris:
+                yield np.array([a + (ii / k) * (b - a) + (jj / k) * (c - a) for ii, jj in tri])
+
+
+def radon_support(shape: PolygonShape, n: int) -> tuple[Array, Array]:
+    """Radon 7-point points (N, 2) (body frame, m) and weights (N,) summing to 1 for a
+    convex polygon, N = 7 k^2 (sides - 2) with the largest k >= 1 keeping N <= n (k = 1
+    when even that exceeds n); the points' weighted centroid is the shape's."""
+    v = np.asarray(shape.vertices, dtype=float)
+    n_tri = len(v) - 2
+    k = max(1, math.floor(math.sqrt(n / (7 * n_tri)) + 1e-9))
+    bary, wb = RADON7
+    pts: list[Array] = []
+    wts: list[Array] = []
+    for m in range(1, len(v) - 1):
+        a, b, c = v[0], v[m], v[m + 1]
+        area = 0.5 * abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+        for corners in _sub_triangles(a, b, c, k):
+            pts.append(bary @ corners)
+            wts.append(wb * area / k**2)
+    points = np.vstack(pts)
+    weights = np.concatenate(wts)
+    weights = weights / weights.sum()
+    return points - weights @ points, weights
+
+
+def polar_support(shape: EllipseShape, n: int) -> tuple[Array, Array]:
+    """Polar-rule points (N, 2) (body frame, m) and weights (N,) summing to 1 for an
+    ellipse: n_r = max(1, round(sqrt(n) / 2)) Gauss-Jacobi radii (weight r on [0, 1]) times
+    n_phi = n // n_r angles (phi_j = 2 pi j / n_phi), N = n_r n_phi <= n (n >= 3)."""
+    from scipy.special import roots_jacobi
+
+    n_r = max(1, round(math.sqrt(n) / 2))
+    n_phi = n // n_r
+    if n_phi < 3:
+        raise ValueError("the polar rule needs at least 3 angles")
+    x, wx = roots_jacobi(n_r, 0.0, 1.0)
+    r, wr = (1.0 + x) / 2.0, wx / wx.sum()
+    phi = 2.0 * math.pi * np.arange(n_phi) / n_phi
+    rr, pp = np.meshgrid(r, phi, indexing="ij")
+    points = np.stack([shape.a * rr * np.cos(pp), shape.b * rr * np.sin(pp)], axis=-1).reshape(-1, 2)
+    weights = np.repeat(wr / n_phi, n_phi)
+    return points, weights / weights.sum()
+
+
+def bullet_support(shape: ObjectShape, pressure, n: int, rule: str = "radon") -> tuple[Array, Array]:
+    """Support points (N, 2) and weights (N,) under the resolved ``pressure`` (None:
+    uniform), by ``rule`` ("radon" or "gauss", see the module docstring)."""
     kind = "uniform" if pressure is None else pressure.kind
     if kind == "points":
         return np.array(pressure.points, dtype=float), np.array(pressure.weights, dtype=float)
+    if rule not in ("radon", "gauss"):
+        raise ValueError(f"unknown support rule {rule!r}")
     if isinstance(shape, PolygonShape):
-        points, weights = gauss_support(shape, n)
+        points, weights = radon_support(shape, n) if rule == "radon" else gauss_support(shape, n)
+    elif isinstance(shape, EllipseShape) and rule == "radon":
+        points, weights = polar_support(shape, n)
     else:
         points, weights = support_points(shape, n)
     if kind == "linear":
