@@ -1,6 +1,6 @@
 """The PyBullet backend (``pip install pushpose[bullet]``): :class:`BulletSimulator`.
 
-The package is split by concern: :mod:`.settings`, :mod:`.support` (the feet's Gauss
+The package is split by concern: :mod:`.settings`, :mod:`.support` (the feet's quadrature
 points), :mod:`.model` (building the world in a fresh ``p.DIRECT`` client per push),
 :mod:`.stepping` (settling, the driven finger, the step loop), :mod:`.readout` (poses,
 contact and forces) and :mod:`.checks` (failure detection).
@@ -23,7 +23,7 @@ Recipes (``support``):
 
 Finger friction (``contact.mu``) is Bullet's own contact friction (the product of the
 finger's ``contact.mu`` and the walls' 1). A non-uniform support pressure changes the feet's
-points and loads (explicit points: theirs; a linear density: reweighted Gauss points).
+points and loads (explicit points: theirs; a linear density: the rule's points reweighted).
 Multibodies cap the links (:data:`~.settings.MAX_LINKS`), so ``"feet"`` takes at most 41
 support points. What the recipes give is measured by ``pushpose run`` on the bundled
 sweeps and by ``pushpose converge``; ``docs/backends.md`` has the figures with their
