@@ -56,7 +56,7 @@ def fan_d6(shape):
     bc, wb = d6_bary()
     v = np.asarray(shape.vertices, float)
     pts, wts = [], []
-    for a, b in zip(v, np.roll(v, -1, 0)):
+    for a, b in zip(v, np.roll(v, -1, 0), strict=False):
         area = 0.5 * (a[0] * b[1] - a[1] * b[0])
         corners = np.array([np.zeros(2), a, b])
         pts.append(bc @ corners)
@@ -72,7 +72,7 @@ def polar(shape, nr, nphi, stagger=False):
     r = (1 + x) / 2
     wr = wx / wx.sum()
     pts, wts = [], []
-    for k, (ri, wi) in enumerate(zip(r, wr)):
+    for k, (ri, wi) in enumerate(zip(r, wr, strict=False)):
         off = 0.5 * k if stagger else 0.0
         ph = (np.arange(nphi) + off) * 2 * math.pi / nphi
         pts.append(np.stack([shape.a * ri * np.cos(ph), shape.b * ri * np.sin(ph)], 1))
@@ -91,10 +91,10 @@ def fan_polar(shape, nr, nt):
     wt = wt / wt.sum()
     v = np.asarray(shape.vertices, float)
     pts, wts = [], []
-    for a, b in zip(v, np.roll(v, -1, 0)):
+    for a, b in zip(v, np.roll(v, -1, 0), strict=False):
         area = 0.5 * (a[0] * b[1] - a[1] * b[0])
-        for ri, wri in zip(r, wr):
-            for ti, wti in zip(t, wt):
+        for ri, wri in zip(r, wr, strict=False):
+            for ti, wti in zip(t, wt, strict=False):
                 pts.append(ri * ((1 - ti) * a + ti * b))
                 wts.append(area * wri * wti)
     p = np.array(pts)
@@ -105,7 +105,7 @@ def fan_polar(shape, nr, nt):
 
 def whole_tri(shape, k, rule="g3"):
     v = np.asarray(shape.vertices, float)
-    a0 = v[0]
+    v[0]
     if rule == "g3":
         bc = np.array([[2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
         wb = np.ones(3) / 3
@@ -154,14 +154,15 @@ R7 = (
 
 
 def sub4(shape, rules):
-    """whole-polygon fan from vertex 0, each triangle split into 4 by midpoints; rules: per sub-triangle (corner0, corner1, corner2, centre)."""
+    """Fan from vertex 0, each triangle split into 4 by midpoints; a rule per sub-triangle
+    (corner 0, corner 1, corner 2, centre)."""
     v = np.asarray(shape.vertices, float)
     pts, wts = [], []
     for m in range(1, len(v) - 1):
         a, b, c = v[0], v[m], v[m + 1]
         ab, bc_, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
         area = 0.5 * abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
-        for tri, rule in zip([(a, ab, ca), (ab, b, bc_), (ca, bc_, c), (bc_, ca, ab)], rules):
+        for tri, rule in zip([(a, ab, ca), (ab, b, bc_), (ca, bc_, c), (bc_, ca, ab)], rules, strict=False):
             bcs, wb = rule
             pts.append(bcs @ np.array(tri))
             wts.append(wb / wb.sum() * area / 4)
@@ -251,5 +252,6 @@ if __name__ == "__main__":
     for name in names:
         w, m, k, above, n = evaluate(rows, rule_by_name(name))
         print(
-            f"{path} every {every} {name}: worst {w:.3f} (sample {k}), median {m:.3f} deg, {above} of {n} above 0.5"
+            f"{path} every {every} {name}: worst {w:.3f} (sample {k}), median {m:.3f} deg, "
+            f"{above} of {n} above 0.5"
         )
