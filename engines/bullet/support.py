@@ -61,16 +61,10 @@ def gauss_support(shape: PolygonShape, n: int) -> tuple[Array, Array]:
     wts: list[float] = []
     for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
         area = 0.5 * (a[0] * b[1] - a[1] * b[0])
-        for i in range(k):
-            for j in range(k - i):
-                tris = [((i, j), (i + 1, j), (i, j + 1))]
-                if i + j < k - 1:
-                    tris.append(((i + 1, j), (i + 1, j + 1), (i, j + 1)))
-                for tri in tris:
-                    corners = np.array([(ii / k) * a + (jj / k) * b for ii, jj in tri])
-                    for bc in _BARY:
-                        pts.append(bc @ corners)
-                        wts.append(area / k**2 / 3)
+        for corners in _sub_triangles(np.zeros(2), a, b, k):
+            for bc in _BARY:
+                pts.append(bc @ corners)
+                wts.append(area / k**2 / 3)
     points = np.array(pts)
     weights = np.array(wts) / np.sum(wts)
     return points - weights @ points, weights
