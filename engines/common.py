@@ -21,7 +21,13 @@ from pushpose.scenario import Scenario
 from pushpose.simulator import PushSimulator, Setting
 from pushpose.trajectory import Trajectory
 
-__all__ = ["REFERENCE_CHECK", "REFERENCE_GRACE_S", "EngineSimulator", "check_contact_against_reference"]
+__all__ = [
+    "REFERENCE_CHECK",
+    "REFERENCE_GRACE_S",
+    "EngineSimulator",
+    "check_contact_against_reference",
+    "speed_limit",
+]
 
 #: An engine may lose contact this long before the analytic model does, s.
 REFERENCE_GRACE_S = 0.02
@@ -70,3 +76,11 @@ class EngineSimulator(PushSimulator):
         if settings.get("reference_check", True):
             check_contact_against_reference(scenario, traj, self.name)
         return traj
+
+
+def speed_limit(motion: Any, t_out: np.ndarray, max_speed: float) -> float:
+    """The object speed (m/s) above which an engine's step counts as unstable: the
+    ``max_speed`` setting plus the finger's top speed over the push (its velocity at the
+    motion's segment breaks and at the output times ``t_out`` (n,), s)."""
+    v = motion.velocity(np.append(motion.breaks, t_out))
+    return max_speed + float(np.max(np.linalg.norm(v, axis=1)))

@@ -83,6 +83,27 @@ class ContactRows:
     mode_prev: str
     label_prev: str
 
+    def start_rows(self, n_out: int, u0: float, finger_friction: bool) -> None:
+        """Allocate ``self.rows`` for ``n_out`` output rows (finger (n_out, 2) m, pose
+        (n_out, 3) m and rad, u, s, contact, normal_force (n_out,); with ``finger_friction``
+        also tangential_force and finger_contact) and reset the labelling state to the
+        start (``u0``: the finger's start u in its internal units)."""
+        self.rows: dict[str, Any] = {
+            "finger": np.zeros((n_out, 2)),
+            "pose": np.zeros((n_out, 3)),
+            "u": np.full(n_out, np.nan),
+            "s": np.full(n_out, np.nan),
+            "contact": np.empty(n_out, dtype=object),
+            "normal_force": np.zeros(n_out),
+        }
+        if finger_friction:
+            self.rows["tangential_force"] = np.zeros(n_out)
+            self.rows["finger_contact"] = np.full(n_out, "", dtype=object)
+        self.friction_prev = ""
+        self.events = []
+        self.u_prev = u0
+        self.mode_prev = self.label_prev = "start"
+
     def _lookup(self) -> PolygonLookup | None:
         """The plain-float lookup of a small polygon object (built once per host), else None."""
         obj = self.obj

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from pushpose.engines.common import speed_limit
 from pushpose.geometry import DiscFinger, ObjectShape, PolygonShape, initial_pose
 from pushpose.motion import FingerMotion
 from pushpose.pressure import scenario_pressure
@@ -127,10 +128,7 @@ class PushRun:
         mode_prev, self.u_prev = contact[0], float(sc.start.u0)
         events: list[Event] = []
 
-        v_top = float(
-            np.max(np.linalg.norm(self.motion.velocity(np.append(self.motion.breaks, t_out)), axis=1))
-        )
-        limit = float(st["max_speed"]) + v_top
+        limit = speed_limit(self.motion, t_out, float(st["max_speed"]))
         max_pen = float(st["max_penetration"])
         pen_max = track_max = 0.0
         steps = 0

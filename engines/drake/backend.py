@@ -32,7 +32,7 @@ import numpy as np
 import pydrake
 from numpy.typing import NDArray
 
-from pushpose.engines.common import EngineSimulator
+from pushpose.engines.common import EngineSimulator, speed_limit
 from pushpose.engines.contact_rows import ContactRows
 from pushpose.engines.drake.model import DrakeModel, build_model
 from pushpose.engines.drake.settings import BODY_Z, SETTINGS
@@ -41,7 +41,7 @@ from pushpose.geometry import ObjectShape, initial_pose, make_finger, make_objec
 from pushpose.motion import FingerMotion
 from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
-from pushpose.trajectory import Event, Trajectory, output_grid
+from pushpose.trajectory import Trajectory, output_grid
 
 __all__ = ["DrakeSimulator", "model_for"]
 
@@ -353,26 +353,9 @@ class _PushRun(ContactRows):
 
         t_out = output_grid(sc.duration, sc.output_dt)
         n_out = len(t_out)
-        self.rows: dict[str, Any] = {
-            "finger": np.zeros((n_out, 2)),
-            "pose": np.zeros((n_out, 3)),
-            "u": np.full(n_out, np.nan),
-            "s": np.full(n_out, np.nan),
-            "contact": np.empty(n_out, dtype=object),
-            "normal_force": np.zeros(n_out),
-        }
-        if self.mu_c > 0:
-            self.rows["tangential_force"] = np.zeros(n_out)
-            self.rows["finger_contact"] = np.full(n_out, "", dtype=object)
-        self.friction_prev = ""
-        self.events: list[Event] = []
-        self.u_prev = u0
-        self.mode_prev = self.label_prev = "start"
+        self.start_rows(n_out, u0, self.mu_c > 0)
         max_pen = float(settings["max_penetration"])
-        v_top = float(
-            np.max(np.linalg.norm(self.motion.velocity(np.append(self.motion.breaks, t_out)), axis=1))
-        )
-        speed_limit = float(settings["max_speed"]) + v_top
+        v_limit = speed_limit(self.motion, t_out, float(settings["max_speed"]))
         self.pen_max = 0.0
         track_max = 0.0
         h = h_min = dt_req
@@ -419,9 +402,9 @@ class _PushRun(ContactRows):
                 )
             vx, vy, _ = planar_v(pm, nq)
             speed = math.hypot(xn[vx], xn[vy])
-            if speed > speed_limit:
+            if speed > v_limit:
                 raise BackendError(
-                    f"object speed {speed:.3g} m/s exceeds {speed_limit:.3g} m/s at t = {t_out[i + 1]:.6g} s",
+                    f"object speed {speed:.3g} m/s exceeds {v_limit:.3g} m/s at t = {t_out[i + 1]:.6g} s",
                     kind="unstable",
                     t=float(t_out[i + 1]),
                 )

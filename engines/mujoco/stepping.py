@@ -13,12 +13,13 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from pushpose.engines.common import speed_limit
 from pushpose.errors import BackendError
 from pushpose.geometry import Finger, ObjectShape, initial_pose
 from pushpose.motion import FingerMotion
 from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
-from pushpose.trajectory import Event, Trajectory, output_grid
+from pushpose.trajectory import Trajectory, output_grid
 
 from .checks import ContactWatch, check_health
 from .model import MujocoModel, settle
@@ -67,27 +68,10 @@ class PushRun(PushReadout):
 
         t_out = output_grid(sc.duration, sc.output_dt)
         n_out = len(t_out)
-        self.rows = {
-            "finger": np.zeros((n_out, 2)),
-            "pose": np.zeros((n_out, 3)),
-            "u": np.full(n_out, np.nan),
-            "s": np.full(n_out, np.nan),
-            "contact": np.empty(n_out, dtype=object),
-            "normal_force": np.zeros(n_out),
-        }
-        if self.mu_c > 0:
-            self.rows["tangential_force"] = np.zeros(n_out)
-            self.rows["finger_contact"] = np.full(n_out, "", dtype=object)
-        self.friction_prev = ""
-        self.events: list[Event] = []
-        self.u_prev = u0
-        self.mode_prev = self.label_prev = "start"
+        self.start_rows(n_out, u0, self.mu_c > 0)
         dt_req = float(st["dt"])
         max_pen = float(st["max_penetration"])
-        v_top = float(
-            np.max(np.linalg.norm(self.motion.velocity(np.append(self.motion.breaks, t_out)), axis=1))
-        )
-        speed_limit = float(st["max_speed"]) + v_top
+        v_limit = speed_limit(self.motion, t_out, float(st["max_speed"]))
         watch = ContactWatch(int(st["lost_contact_steps"]), self.gap_max)
         fg, wg = pm.finger_geom, pm.wall_geom
 
@@ -152,7 +136,7 @@ class PushRun(PushReadout):
             err = fpos - targets
             far = int(np.argmax((err * err).sum(axis=1)))
             track_max = max(track_max, math.hypot(*err[far]))
-            check_health(pm, d, float(t_out[i + 1]), speed_limit)
+            check_health(pm, d, float(t_out[i + 1]), v_limit)
 
         r = self.rows
         return Trajectory(
