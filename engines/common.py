@@ -22,8 +22,11 @@ from pushpose.simulator import PushSimulator, Setting
 from pushpose.trajectory import Trajectory
 
 __all__ = [
+    "MAX_PENETRATION",
+    "MAX_SPEED",
     "REFERENCE_CHECK",
     "REFERENCE_GRACE_S",
+    "VERTEX_TOLERANCE",
     "EngineSimulator",
     "check_contact_against_reference",
     "speed_limit",
@@ -37,6 +40,30 @@ REFERENCE_CHECK = Setting(
     True,
     "",
     "fail the run (lost_contact) when the engine loses the object while the analytic model keeps it",
+)
+
+
+# settings every 3-D engine backend declares alike
+MAX_PENETRATION = Setting(
+    "max_penetration",
+    5e-4,
+    "m",
+    "fail (kind 'penetration') when the finger penetrates the object deeper",
+    minimum=0.0,
+)
+VERTEX_TOLERANCE = Setting(
+    "vertex_tolerance",
+    1e-4,
+    "m",
+    "a contact point this close to a polygon vertex is reported as 'vertex'",
+    minimum=0.0,
+)
+MAX_SPEED = Setting(
+    "max_speed",
+    10.0,
+    "m/s",
+    "fail (kind 'unstable') when the object moves faster than this plus the finger's top speed",
+    minimum=0.0,
 )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, VERTEX_TOLERANCE
 from pushpose.simulator import Setting
 
 __all__ = ["BODY_Z", "MAX_LINKS", "SETTINGS", "SUPPORT_RADIUS", "TINY_MASS", "WALL_HALF"]
@@ -101,13 +102,7 @@ SETTINGS: tuple[Setting, ...] = (
         "time the feet settle under their loads before the push (object and finger held still)",
         minimum=0.0,
     ),
-    Setting(
-        "max_penetration",
-        5e-4,
-        "m",
-        "fail (kind 'penetration') when the finger penetrates the object deeper",
-        minimum=0.0,
-    ),
+    MAX_PENETRATION,
     Setting(
         "contact_gap",
         1e-5,
@@ -115,18 +110,6 @@ SETTINGS: tuple[Setting, ...] = (
         "a finger-object gap up to this still counts as contact, with zero force",
         minimum=0.0,
     ),
-    Setting(
-        "vertex_tolerance",
-        1e-4,
-        "m",
-        "a contact point this close to a polygon vertex is reported as 'vertex'",
-        minimum=0.0,
-    ),
-    Setting(
-        "max_speed",
-        10.0,
-        "m/s",
-        "fail (kind 'unstable') when the object moves faster than this plus the finger's top speed",
-        minimum=0.0,
-    ),
+    VERTEX_TOLERANCE,
+    MAX_SPEED,
 )

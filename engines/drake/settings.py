@@ -5,7 +5,7 @@ Importing this module does not import Drake.
 
 from __future__ import annotations
 
-from pushpose.engines.common import REFERENCE_CHECK
+from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, REFERENCE_CHECK, VERTEX_TOLERANCE
 from pushpose.simulator import Setting
 
 __all__ = [
@@ -157,26 +157,8 @@ SETTINGS: tuple[Setting, ...] = (
         "'pressed' has nothing to settle)",
         minimum=0.0,
     ),
-    Setting(
-        "max_penetration",
-        5e-4,
-        "m",
-        "fail (kind 'penetration') when the finger penetrates the object deeper",
-        minimum=0.0,
-    ),
-    Setting(
-        "vertex_tolerance",
-        1e-4,
-        "m",
-        "a contact point this close to a polygon vertex is reported as 'vertex'",
-        minimum=0.0,
-    ),
-    Setting(
-        "max_speed",
-        10.0,
-        "m/s",
-        "fail (kind 'unstable') when the object moves faster than this plus the finger's top speed",
-        minimum=0.0,
-    ),
+    MAX_PENETRATION,
+    VERTEX_TOLERANCE,
+    MAX_SPEED,
     REFERENCE_CHECK,
 )

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, VERTEX_TOLERANCE
 from pushpose.simulator import Setting
 
 __all__ = [
@@ -129,13 +130,7 @@ SETTINGS: tuple[Setting, ...] = (
         "time the supports settle under gravity before the push (object and finger held still)",
         minimum=0.0,
     ),
-    Setting(
-        "max_penetration",
-        5e-4,
-        "m",
-        "fail (kind 'penetration') when the finger penetrates the object deeper",
-        minimum=0.0,
-    ),
+    MAX_PENETRATION,
     Setting(
         "contact_gap",
         1e-5,
@@ -144,13 +139,7 @@ SETTINGS: tuple[Setting, ...] = (
         "contact, with zero force (soft contacts part for a step now and then)",
         minimum=0.0,
     ),
-    Setting(
-        "vertex_tolerance",
-        1e-4,
-        "m",
-        "a contact point this close to a polygon vertex is reported as 'vertex'",
-        minimum=0.0,
-    ),
+    VERTEX_TOLERANCE,
     Setting(
         "lost_contact_steps",
         5,
@@ -160,13 +149,7 @@ SETTINGS: tuple[Setting, ...] = (
         "contact_gap (a real separation is reported as contact 'none')",
         minimum=1,
     ),
-    Setting(
-        "max_speed",
-        10.0,
-        "m/s",
-        "fail (kind 'unstable') when the object moves faster than this plus the finger's top speed",
-        minimum=0.0,
-    ),
+    MAX_SPEED,
 )
 
 DEFAULTS = {s.name: s.default for s in SETTINGS}
