@@ -39,15 +39,15 @@ SCENARIOS = [
     "disc-ellipse",
     "ellipse-ellipse",
 ]
-ENGINES = ["mujoco", "pymunk"]
+ENGINES = ["mujoco", "pymunk", "bullet", "drake"]
 
 
 def _num(x: float) -> float | None:
     return None if x is None or (isinstance(x, float) and math.isnan(x)) else float(x)
 
 
-def summarise(metrics_csv: Path) -> dict[str, Any]:
-    """The summary's ``scenarios`` list from one ``pushpose run`` metrics.csv."""
+def summarise(metrics_csv: Path, engines: list[str] = ENGINES) -> dict[str, Any]:
+    """The summary's ``scenarios`` list from one ``pushpose run`` metrics.csv, for ``engines``."""
     import pandas as pd
 
     m = pd.read_csv(metrics_csv)
@@ -57,7 +57,7 @@ def summarise(metrics_csv: Path) -> dict[str, Any]:
     ):
         part = m[m["scenario"] == name]
         entry: dict[str, Any] = {"name": name, "engines": {}}
-        for engine in ENGINES:
+        for engine in engines:
             e = part[part["backend"] == engine]
             if e.empty:
                 continue
@@ -94,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--scenarios", nargs="+", default=SCENARIOS, help="bundled scenario names")
     ap.add_argument("--workers", type=int, default=None, help="pushpose run --workers")
+    ap.add_argument("--engines", nargs="+", default=ENGINES, help="engines to summarise (and run)")
     args = ap.parse_args(argv)
     unknown = [s for s in args.scenarios if not (ROOT / "scenarios" / f"{s}.toml").exists()]
     if unknown:
@@ -105,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         command += f" --from {args.run_dir}"
     elif args.scenarios != SCENARIOS:
         command += " --scenarios " + " ".join(args.scenarios)
+    if args.engines != ENGINES:
+        command += " --engines " + " ".join(args.engines)
     with tempfile.TemporaryDirectory() as tmp:
         if args.run_dir is not None:
             metrics_files = [args.run_dir / "metrics.csv"]
@@ -114,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             for name in args.scenarios:
                 out = work / name
                 cmd = [sys.executable, "-m", "pushpose.cli", "run", str(ROOT / "scenarios" / f"{name}.toml")]
-                for backend in ["analytic", *ENGINES]:
+                for backend in ["analytic", *args.engines]:
                     cmd += ["--backend", backend]
                 cmd += ["--out", str(out), "--no-report", "--quiet"]
                 if args.workers:
@@ -127,7 +130,12 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         joined = Path(tmp) / "metrics.csv"
         pd.concat([pd.read_csv(m) for m in metrics_files], ignore_index=True).to_csv(joined, index=False)
-        summary = {"commit": commit, "command": command, "engines": ENGINES, **summarise(joined)}
+        summary = {
+            "commit": commit,
+            "command": command,
+            "engines": args.engines,
+            **summarise(joined, args.engines),
+        }
     OUT.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(OUT, json.dumps(summary, indent=1) + "\n")
     print(f"-> {OUT}")
