@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from pushpose.engines.common import EngineSimulator, speed_limit
 from pushpose.engines.contact_rows import ContactRows
 from pushpose.engines.drake.model import DrakeModel, build_model
-from pushpose.engines.drake.settings import BODY_Z, SETTINGS
+from pushpose.engines.drake.settings import BODY_Z, SETTINGS, WALL_THICKNESS
 from pushpose.errors import BackendError
 from pushpose.geometry import ObjectShape, initial_pose, make_finger, make_object
 from pushpose.motion import FingerMotion
@@ -115,6 +115,54 @@ class _Stepper:
         if pm.actuation.size:
             self.plant.get_actuation_input_port().FixValue(self.pctx, pm.actuation)
         self.nq = self.plant.num_positions()
+        tw = pm.tangent
+        self.sg_ctx = None if tw is None else tw.scene_graph.GetMyMutableContextFromRoot(self.ctx)
+        self.tangent_phi = math.nan  # the last contact normal's angle in the object frame, rad
+
+    def place_tangent(self) -> None:
+        """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
+        with the finger in the current state (and an elliptic finger's sphere on its osculating
+        circle there), so Drake's closed-form box-sphere query returns the exact normal, depth
+        and witness points (:func:`pushpose.engines.drake.tangent.ellipse_contact`)."""
+        tw = self.pm.tangent
+        if tw is None or self.pm.finger_q < 0:
+            return
+        from pydrake.geometry import Sphere
+        from pydrake.math import RigidTransform, RotationMatrix
+
+        from pushpose.engines.drake.tangent import ellipse_contact
+
+        x = self.qv()
+        ox, oy, oth = get_pose(self.pm, x)
+        fq = self.pm.finger_q
+        fx, fy, fth = float(x[fq]), float(x[fq + 1]), float(x[fq + 2])
+        co, so = math.cos(oth), math.sin(oth)
+        dx, dy = fx - ox, fy - oy
+        centre = np.array([co * dx + so * dy, -so * dx + co * dy])  # finger centre, object frame
+        fr = ellipse_contact(
+            tw.a,
+            tw.b,
+            centre,
+            radius=tw.finger_radius,
+            finger_axes=tw.finger_axes,
+            finger_angle=tw.finger_angle + fth - oth,
+        )
+        n = fr.normal
+        self.tangent_phi = math.atan2(n[1], n[0])
+        # the box's local y points inward (-n), x along the tangent, outer face through the point
+        p = fr.point_object - 0.5 * WALL_THICKNESS * n
+        X_BW = RigidTransform(
+            RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi), [p[0], p[1], 0.0]
+        )
+        tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, tw.box, X_BW)
+        if tw.finger_radius is None:  # the osculating sphere's centre, object -> world -> finger
+            q = fr.point_finger + fr.finger_curvature_radius * n
+            wx, wy = ox + co * q[0] - so * q[1] - fx, oy + so * q[0] + co * q[1] - fy
+            cf, sf = math.cos(fth), math.sin(fth)
+            X_FG = RigidTransform([cf * wx + sf * wy, -sf * wx + cf * wy, 0.0])
+            tw.scene_graph.ChangeShape(
+                self.sg_ctx, tw.source_id, self.pm.finger_id, Sphere(fr.finger_curvature_radius), X_FG
+            )
 
     def qv(self) -> Array:
         """The full state [q; v] (a copy)."""
@@ -126,6 +174,7 @@ class _Stepper:
 
     def evaluate(self) -> Any:
         """The next discrete state (not applied), caching this step's contact results."""
+        self.place_tangent()
         return self.plant.EvalUniquePeriodicDiscreteUpdate(self.pctx)
 
     def apply(self, values: Any, t: float) -> None:
@@ -136,6 +185,7 @@ class _Stepper:
         self.apply(self.evaluate(), t_next)
 
     def contact_results(self) -> Any:
+        self.place_tangent()  # a no-op after evaluate(): the same state gives the same plane
         return self.plant.get_contact_results_output_port().Eval(self.pctx)
 
 

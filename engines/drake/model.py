@@ -99,10 +99,36 @@ ELLIPSOID_HALF = 0.05
 #: stop only thickness / tan(alpha) short of it (a sphere's penetration never reaches through:
 #: its centre stays outside, so the nearest point is on the outer face)
 POLYGON_WALL_THICKNESS = 2e-5
+#: Length of the tangent-plane wall box along the tangent, m ("tangent"): the finger touches
+#: it at its middle (the foot of the common normal), so it only has to exceed the contact.
+TANGENT_LENGTH = 4e-3
 #: Radius of the post that keeps an acute vertex, m (see walls.vertex_posts).
 POST_RADIUS = 1e-6
 #: The object body's own mass with "feet", relative to m (the feet carry the weight).
 BODY_MASS_FRACTION = 1e-6
+
+
+@dataclass
+class TangentWalls:
+    """An ellipse's walls as its tangent plane at the contact (``walls = "tangent"``).
+
+    ``scene_graph``/``source_id``: where to call ``ChangeShape``; ``box_id``: the one wall box
+    (``box`` its shape, local x along the tangent, y inward, z vertical), placed on the
+    ellipse (semi-axes ``a``, ``b``, m) where the finger is nearest; ``finger_radius``: a disc
+    finger's radius (m), or None for an elliptic finger (``finger_axes`` m, turned by
+    ``finger_angle`` rad in the finger's frame), which is then a sphere of its radius of
+    curvature at the contact, re-posed as well.
+    """
+
+    scene_graph: Any
+    source_id: Any
+    box_id: Any
+    box: Any
+    a: float
+    b: float
+    finger_radius: float | None
+    finger_axes: tuple[float, float] | None
+    finger_angle: float
 
 
 @dataclass
@@ -135,6 +161,9 @@ class DrakeModel:
     finger_id: Any
     actuation: Array
     tmpdir: Any = field(default=None, repr=False)
+    #: ``walls = "tangent"`` on an ellipse: the SceneGraph, the plant's source id and what
+    #: the backend re-poses before every step (see :class:`TangentWalls`); else None.
+    tangent: TangentWalls | None = None
 
     @property
     def n_support(self) -> int:
@@ -322,9 +351,21 @@ def build_model(
     # an ellipse finger is a convex prism: against boxes it goes through FCL's portal
     # refinement pair by pair (ellipse-ellipse measured 1.02 deg worst), against the one
     # convex prism 0.63 deg at a fifth of the cost; so boxes serve a disc finger only
-    boxes = str(settings["walls"]) == "boxes" and not isinstance(finger, EllipseFinger)
+    walls_kind = str(settings["walls"])
+    tangent = walls_kind == "tangent" and isinstance(shape, EllipseShape)
+    boxes = walls_kind in ("boxes", "tangent") and not isinstance(finger, EllipseFinger)
+    boxes = boxes and not tangent
     wall_ids: list[Any] = []
-    if boxes:
+    tangent_box = None
+    if tangent:
+        # one box, the tangent plane at the contact; the backend re-poses it before every
+        # step (it starts on the +x vertex, facing +x)
+        tangent_box = Box(TANGENT_LENGTH, WALL_THICKNESS, 2 * WALL_HALF)
+        X_BW = RigidTransform(
+            RotationMatrix.MakeZRotation(0.5 * math.pi), [shape.a - 0.5 * WALL_THICKNESS, 0.0, 0.0]
+        )
+        wall_ids.append(plant.RegisterCollisionGeometry(obj, X_BW, tangent_box, "wall_tangent", wall_props))
+    elif boxes:
         if isinstance(shape, EllipseShape):
             wall_boxes = ellipse_boxes(
                 shape.a, shape.b, int(settings["ellipse_sides"]), WALL_HALF, WALL_THICKNESS
@@ -355,7 +396,7 @@ def build_model(
     else:
         wall_outline = engine_outline(shape, int(settings["ellipse_sides"]))
         wall_shape = Convex(str(prism_obj(tmpdir / "walls.obj", wall_outline, -WALL_HALF, WALL_HALF)))
-    if not boxes:
+    if not boxes and not tangent:
         wall_ids.append(
             plant.RegisterCollisionGeometry(obj, RigidTransform(), wall_shape, "walls", wall_props)
         )
@@ -375,7 +416,10 @@ def build_model(
         )
         finger_props = _props(mu=contact_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
         X_FG = RigidTransform(RotationMatrix.MakeZRotation(float(finger.angle)), [0.0, 0.0, 0.0])
-        if isinstance(finger, DiscFinger) and boxes:
+        if isinstance(finger, EllipseFinger) and tangent:
+            # a sphere of the finger's radius of curvature at the contact, re-posed each step
+            fshape = Sphere(float(finger.b))
+        elif isinstance(finger, DiscFinger) and (boxes or tangent):
             # a sphere at wall height: its penetration of a box is Drake's closed form
             fshape = Sphere(float(finger.radius))
         elif isinstance(finger, DiscFinger):
@@ -406,6 +450,20 @@ def build_model(
     )
     plant.Finalize()
     diagram = builder.Build()
+    tangent_walls = None
+    if tangent:
+        disc = isinstance(finger, DiscFinger)
+        tangent_walls = TangentWalls(
+            scene_graph=scene_graph,
+            source_id=plant.get_source_id(),
+            box_id=wall_ids[0],
+            box=tangent_box,
+            a=float(shape.a),
+            b=float(shape.b),
+            finger_radius=float(finger.radius) if disc else None,
+            finger_axes=None if disc or finger is None else (float(finger.a), float(finger.b)),
+            finger_angle=0.0 if finger is None else float(finger.angle),
+        )
     finger_q = fjoint.position_start() if fjoint is not None else -1
     finger_v = fjoint.velocity_start() if fjoint is not None else -1
     return DrakeModel(
@@ -424,4 +482,5 @@ def build_model(
         finger_id=finger_id,
         actuation=np.array(actuation, dtype=float),
         tmpdir=tmp,
+        tangent=tangent_walls,
     )

@@ -67,14 +67,17 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "walls",
-        "boxes",
+        "tangent",
         "",
         "the walls the finger touches: 'convex' (one convex prism, or the ellipsoid of "
         "ellipse_walls; a disc finger is a cylinder; Drake's penetration query is FCL's portal "
-        "refinement) or 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
+        "refinement), 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
         "a disc finger is a sphere at wall height, whose penetration of a box is in closed form; "
-        "an acute polygon vertex keeps a 1 um post; an ellipse finger always meets the convex prism)",
-        choices=("boxes", "convex"),
+        "an acute polygon vertex keeps a 1 um post; an ellipse finger always meets the convex prism) "
+        "or 'tangent' (a polygon: as 'boxes'; an ellipse: one box on its tangent plane at the "
+        "contact, re-posed before every step, and an ellipse finger a sphere on its osculating "
+        "circle there, so the box-sphere query gives the exact normal and depth)",
+        choices=("tangent", "boxes", "convex"),
     ),
     Setting(
         "ellipse_walls",

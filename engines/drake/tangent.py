@@ -1,0 +1,132 @@
+"""The exact contact frame of a finger on an ellipse (numpy only, no Drake).
+
+Drake has no closed-form penetration query between an ellipse (``Ellipsoid`` or a convex mesh)
+and the finger: it hands those pairs to FCL's portal refinement, whose normal is measured off
+by up to 22 deg on an ellipse (``reports/engines/drake-normal``). A sphere against a box it does
+in closed form. So ``walls = "tangent"`` gives Drake, before every step, the ellipse's tangent
+plane at the contact as a box, and (for an elliptic finger) the finger's osculating circle at
+the contact as a sphere: the box-sphere query then returns the two ellipses' exact common
+normal, penetration depth and witness points. This module computes that frame.
+
+Signed distance of two convex shapes A (the object, centred at the origin of its frame) and B
+(the finger, centred at ``c``), as a maximum over the unit direction ``n(phi) = (cos phi,
+sin phi)`` (the separating-axis form; at an overlap its value is minus the penetration depth,
+the minimum translation distance)::
+
+    d = max_phi  n . c - h_A(n) - h_B(-n)
+
+with ``h`` a shape's support function about its centre (an ellipse: ``sqrt(a^2 n_x^2 + b^2
+n_y^2)`` in its own axes; a disc: its radius). The maximiser is the contact normal, outward
+from A; the contact points are A's support point along ``n`` and B's along ``-n``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["ContactFrame", "ellipse_contact", "ellipse_support"]
+
+Array = NDArray[np.float64]
+
+#: Directions of the initial grid search (the maximum is then refined by Newton's method).
+GRID = 72
+#: Newton iterations on f'(phi) = 0 (quadratic convergence from the best grid angle).
+NEWTON_STEPS = 12
+
+
+@dataclass(frozen=True)
+class ContactFrame:
+    """The contact between the object ellipse and a finger, in the object's frame.
+
+    ``normal`` (2,) unit, outward from the object; ``point_object`` (2,) m, the object's
+    support point along it (where the tangent plane touches); ``point_finger`` (2,) m, the
+    finger's support point along ``-normal``; ``distance`` m, the signed distance (negative:
+    penetration depth); ``finger_curvature_radius`` m, the finger's radius of curvature at
+    ``point_finger`` (a disc: its radius).
+    """
+
+    normal: Array
+    point_object: Array
+    point_finger: Array
+    distance: float
+    finger_curvature_radius: float
+
+
+def ellipse_support(a: float, b: float, phi: Array | float) -> tuple[Array, Array, Array]:
+    """Support function of the ellipse (semi-axes ``a``, ``b`` along its x, y) along
+    ``n(phi)`` and its first two derivatives in ``phi`` (each shaped like ``phi``, m)."""
+    c, s = np.cos(phi), np.sin(phi)
+    g = (a * c) ** 2 + (b * s) ** 2
+    h = np.sqrt(g)
+    g1 = (b * b - a * a) * np.sin(2 * phi)
+    g2 = 2 * (b * b - a * a) * np.cos(2 * phi)
+    h1 = g1 / (2 * h)
+    h2 = (0.5 * g2 - h1 * h1) / h
+    return h, h1, h2
+
+
+def _support_point(a: float, b: float, phi: float) -> Array:
+    """The ellipse's boundary point (2,) m whose outward normal is at angle ``phi``."""
+    c, s = math.cos(phi), math.sin(phi)
+    h = math.hypot(a * c, b * s)
+    return np.array([a * a * c / h, b * b * s / h])
+
+
+def ellipse_contact(
+    a: float,
+    b: float,
+    centre: Array,
+    *,
+    radius: float | None = None,
+    finger_axes: tuple[float, float] | None = None,
+    finger_angle: float = 0.0,
+) -> ContactFrame:
+    """The contact frame of the ellipse (``a``, ``b``, m) and a finger centred at ``centre``
+    ((2,) m, object frame): a disc of ``radius`` or an ellipse of ``finger_axes`` turned by
+    ``finger_angle`` (rad, relative to the object). The best of ``GRID`` directions starts
+    Newton's method on f'(phi) = 0."""
+    if (radius is None) == (finger_axes is None):
+        raise ValueError("give exactly one of radius and finger_axes")
+    cx, cy = float(centre[0]), float(centre[1])
+
+    def f_derivs(phi: Array | float) -> tuple[Array, Array, Array]:
+        h, h1, h2 = ellipse_support(a, b, phi)
+        cs, sn = np.cos(phi), np.sin(phi)
+        f = cx * cs + cy * sn - h
+        f1 = -cx * sn + cy * cs - h1
+        f2 = -cx * cs - cy * sn - h2
+        if finger_axes is not None:  # h_B(-n) = h_B(n): an ellipse is centrally symmetric
+            k, k1, k2 = ellipse_support(finger_axes[0], finger_axes[1], np.asarray(phi) - finger_angle)
+            f, f1, f2 = f - k, f1 - k1, f2 - k2
+        else:  # a disc's support function is its radius in every direction
+            f = f - radius
+        return f, f1, f2
+
+    grid = 2 * math.pi * np.arange(GRID) / GRID
+    phi = float(grid[int(np.argmax(f_derivs(grid)[0]))])
+    for _ in range(NEWTON_STEPS):
+        _, f1, f2 = f_derivs(phi)
+        if f2 >= 0:  # not concave here (never seen near a maximum): keep the angle
+            break
+        step = float(f1 / f2)
+        phi -= step
+        if abs(step) < 1e-14:
+            break
+    f = float(f_derivs(phi)[0])
+    n = np.array([math.cos(phi), math.sin(phi)])
+    p_a = _support_point(a, b, phi)
+    if radius is not None:
+        p_b = np.array([cx, cy]) - radius * n
+        rho = float(radius)
+    else:
+        fa, fb = finger_axes  # type: ignore[misc]
+        q = _support_point(fa, fb, phi + math.pi - finger_angle)  # finger frame, along -n
+        cf, sf = math.cos(finger_angle), math.sin(finger_angle)
+        p_b = np.array([cx + cf * q[0] - sf * q[1], cy + sf * q[0] + cf * q[1]])
+        h = math.hypot(fa * math.cos(phi - finger_angle), fb * math.sin(phi - finger_angle))
+        rho = (fa * fb) ** 2 / h**3  # h + h'' of an ellipse's support function
+    return ContactFrame(normal=n, point_object=p_a, point_finger=p_b, distance=f, finger_curvature_radius=rho)
