@@ -121,13 +121,13 @@ class _Stepper:
 
     def place_tangent(self) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
-        with the finger in the current state (and an elliptic finger's sphere on its osculating
-        circle there), so Drake's closed-form box-sphere query returns the exact normal, depth
-        and witness points (:func:`pushpose.engines.drake.tangent.ellipse_contact`)."""
+        with the finger in the current state (and an elliptic finger's sphere where its point
+        nearest the box is the finger's contact point), so Drake's closed-form box-sphere
+        query returns the exact normal, depth and witness points
+        (:func:`pushpose.engines.drake.tangent.ellipse_contact`)."""
         tw = self.pm.tangent
         if tw is None or self.pm.finger_q < 0:
             return
-        from pydrake.geometry import Sphere
         from pydrake.math import RigidTransform, RotationMatrix
 
         from pushpose.engines.drake.tangent import ellipse_contact
@@ -155,14 +155,12 @@ class _Stepper:
             RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi), [p[0], p[1], 0.0]
         )
         tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, tw.box, X_BW)
-        if tw.finger_radius is None:  # the osculating sphere's centre, object -> world -> finger
-            q = fr.point_finger + fr.finger_curvature_radius * n
+        if tw.finger_radius is None:  # the sphere's centre, object -> world -> finger frame
+            q = fr.point_finger + float(tw.finger_sphere.radius()) * n
             wx, wy = ox + co * q[0] - so * q[1] - fx, oy + so * q[0] + co * q[1] - fy
             cf, sf = math.cos(fth), math.sin(fth)
             X_FG = RigidTransform([cf * wx + sf * wy, -sf * wx + cf * wy, 0.0])
-            tw.scene_graph.ChangeShape(
-                self.sg_ctx, tw.source_id, self.pm.finger_id, Sphere(fr.finger_curvature_radius), X_FG
-            )
+            tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, self.pm.finger_id, tw.finger_sphere, X_FG)
 
     def qv(self) -> Array:
         """The full state [q; v] (a copy)."""

@@ -102,6 +102,11 @@ POLYGON_WALL_THICKNESS = 2e-5
 #: Length of the tangent-plane wall box along the tangent, m ("tangent"): the finger touches
 #: it at its middle (the foot of the common normal), so it only has to exceed the contact.
 TANGENT_LENGTH = 4e-3
+#: Radius of an elliptic finger's sphere with "tangent" walls, m: small enough that, centred
+#: at wall height, it never reaches the floor or the supports ``BODY_Z`` below (ChangeShape
+#: re-registers the geometry, and the measured pair list then had the re-posed finger against
+#: the floor again: the collision filter does not survive it)
+TANGENT_SPHERE_RADIUS = 5e-3
 #: Radius of the post that keeps an acute vertex, m (see walls.vertex_posts).
 POST_RADIUS = 1e-6
 #: The object body's own mass with "feet", relative to m (the feet carry the weight).
@@ -116,8 +121,9 @@ class TangentWalls:
     (``box`` its shape, local x along the tangent, y inward, z vertical), placed on the
     ellipse (semi-axes ``a``, ``b``, m) where the finger is nearest; ``finger_radius``: a disc
     finger's radius (m), or None for an elliptic finger (``finger_axes`` m, turned by
-    ``finger_angle`` rad in the finger's frame), which is then a sphere of its radius of
-    curvature at the contact, re-posed as well.
+    ``finger_angle`` rad in the finger's frame), which is then the sphere ``finger_sphere``
+    (radius ``TANGENT_SPHERE_RADIUS``) re-posed so that its point nearest the box is the
+    finger's contact point.
     """
 
     scene_graph: Any
@@ -129,6 +135,7 @@ class TangentWalls:
     finger_radius: float | None
     finger_axes: tuple[float, float] | None
     finger_angle: float
+    finger_sphere: Any = None
 
 
 @dataclass
@@ -417,8 +424,9 @@ def build_model(
         finger_props = _props(mu=contact_mu, stiffness=2 * k_fin, dissipation=diss, relaxation=relax)
         X_FG = RigidTransform(RotationMatrix.MakeZRotation(float(finger.angle)), [0.0, 0.0, 0.0])
         if isinstance(finger, EllipseFinger) and tangent:
-            # a sphere of the finger's radius of curvature at the contact, re-posed each step
-            fshape = Sphere(float(finger.b))
+            # a sphere re-posed before every step so that its point nearest the tangent box is
+            # the finger's contact point (point contact does not depend on its radius)
+            fshape = Sphere(TANGENT_SPHERE_RADIUS)
         elif isinstance(finger, DiscFinger) and (boxes or tangent):
             # a sphere at wall height: its penetration of a box is Drake's closed form
             fshape = Sphere(float(finger.radius))
@@ -463,6 +471,7 @@ def build_model(
             finger_radius=float(finger.radius) if disc else None,
             finger_axes=None if disc or finger is None else (float(finger.a), float(finger.b)),
             finger_angle=0.0 if finger is None else float(finger.angle),
+            finger_sphere=None if disc else fshape,
         )
     finger_q = fjoint.position_start() if fjoint is not None else -1
     finger_v = fjoint.velocity_start() if fjoint is not None else -1

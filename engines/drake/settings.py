@@ -75,8 +75,9 @@ SETTINGS: tuple[Setting, ...] = (
         "a disc finger is a sphere at wall height, whose penetration of a box is in closed form; "
         "an acute polygon vertex keeps a 1 um post; an ellipse finger always meets the convex prism) "
         "or 'tangent' (a polygon: as 'boxes'; an ellipse: one box on its tangent plane at the "
-        "contact, re-posed before every step, and an ellipse finger a sphere on its osculating "
-        "circle there, so the box-sphere query gives the exact normal and depth)",
+        "contact, re-posed before every step, and an ellipse finger a sphere re-posed so that it "
+        "touches the box at the finger's contact point, so the box-sphere query gives the exact "
+        "normal and depth)",
         choices=("tangent", "boxes", "convex"),
     ),
     Setting(

@@ -4,9 +4,10 @@ Drake has no closed-form penetration query between an ellipse (``Ellipsoid`` or 
 and the finger: it hands those pairs to FCL's portal refinement, whose normal is measured off
 by up to 22 deg on an ellipse (``reports/engines/drake-normal``). A sphere against a box it does
 in closed form. So ``walls = "tangent"`` gives Drake, before every step, the ellipse's tangent
-plane at the contact as a box, and (for an elliptic finger) the finger's osculating circle at
-the contact as a sphere: the box-sphere query then returns the two ellipses' exact common
-normal, penetration depth and witness points. This module computes that frame.
+plane at the contact as a box, and (for an elliptic finger) a sphere whose point nearest the
+box is the finger's contact point: the box-sphere query then returns the two ellipses' exact
+common normal, penetration depth and witness points (point contact does not depend on the
+sphere's radius). This module computes that frame.
 
 Signed distance of two convex shapes A (the object, centred at the origin of its frame) and B
 (the finger, centred at ``c``), as a maximum over the unit direction ``n(phi) = (cos phi,
@@ -45,15 +46,13 @@ class ContactFrame:
     ``normal`` (2,) unit, outward from the object; ``point_object`` (2,) m, the object's
     support point along it (where the tangent plane touches); ``point_finger`` (2,) m, the
     finger's support point along ``-normal``; ``distance`` m, the signed distance (negative:
-    penetration depth); ``finger_curvature_radius`` m, the finger's radius of curvature at
-    ``point_finger`` (a disc: its radius).
+    penetration depth).
     """
 
     normal: Array
     point_object: Array
     point_finger: Array
     distance: float
-    finger_curvature_radius: float
 
 
 def ellipse_support(a: float, b: float, phi: Array | float) -> tuple[Array, Array, Array]:
@@ -121,12 +120,9 @@ def ellipse_contact(
     p_a = _support_point(a, b, phi)
     if radius is not None:
         p_b = np.array([cx, cy]) - radius * n
-        rho = float(radius)
     else:
         fa, fb = finger_axes  # type: ignore[misc]
         q = _support_point(fa, fb, phi + math.pi - finger_angle)  # finger frame, along -n
         cf, sf = math.cos(finger_angle), math.sin(finger_angle)
         p_b = np.array([cx + cf * q[0] - sf * q[1], cy + sf * q[0] + cf * q[1]])
-        h = math.hypot(fa * math.cos(phi - finger_angle), fb * math.sin(phi - finger_angle))
-        rho = (fa * fb) ** 2 / h**3  # h + h'' of an ellipse's support function
-    return ContactFrame(normal=n, point_object=p_a, point_finger=p_b, distance=f, finger_curvature_radius=rho)
+    return ContactFrame(normal=n, point_object=p_a, point_finger=p_b, distance=f)
