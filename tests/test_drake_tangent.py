@@ -170,3 +170,24 @@ def test_drake_reports_the_exact_contact_on_the_tangent_box(name):
         assert pr.depth == pytest.approx(depth, abs=1e-12)  # measured 3e-17 m
         p_drake = 0.5 * (np.asarray(pr.p_WCa) + np.asarray(pr.p_WCb))[:2]
         assert np.linalg.norm(p_drake - mid) < 1e-12
+
+
+@pytest.mark.parametrize(
+    ("name", "sample", "bound"),
+    # the default's worst non-sensitive samples: measured 0.070 and 0.129 deg (with the
+    # wall boxes this replaced: 0.642 and 0.701 deg; default-ellipses.json in
+    # reports/engines/drake-accuracy)
+    [("disc-ellipse", 4, 0.2), ("ellipse-ellipse", 16, 0.3)],
+)
+def test_ellipse_pushes_agree_with_the_analytic_model(name, sample, bound):
+    pytest.importorskip("pydrake")
+    import pushpose
+    from pushpose.studies.compare import agreement
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / f"{name}.toml")
+    sc = sc.replace_value(sc.sweep.parameter, float(sc.sweep.values[sample]))
+    ref = pushpose.simulate(sc, "analytic").to_dataframe()
+    traj = pushpose.make_backend("drake").run(sc)
+    err = agreement(ref, traj.to_dataframe())
+    assert err["u_max_deg"] < bound
+    assert traj.contact.all()  # the finger never loses the object (the old walls lost it)
