@@ -247,6 +247,13 @@ class DrakeSimulator(EngineSimulator):
         ),
         ("naive", "naive", {"support": "spheres"}, "spheres welded to a free body"),
         (
+            "boxes",
+            "alternative",
+            {"walls": "boxes"},
+            "an ellipse's walls as 512 fixed tangent boxes, an ellipse finger a convex prism "
+            "(the earlier default; polygons as the default)",
+        ),
+        (
             "hydroelastic",
             "alternative",
             {"support": "hydroelastic", "support_points": 256},
