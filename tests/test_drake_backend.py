@@ -198,22 +198,24 @@ def test_recipe_names_the_support_and_contact_model():
     from pushpose.engines.drake.backend import DrakeSimulator
 
     assert DrakeSimulator().recipe().startswith("Drake pressed feet (")
-    assert ", lagged contact, N = 144, " in DrakeSimulator().recipe()
+    assert ", tamsi contact, N = 144, " in DrakeSimulator().recipe()
     assert DrakeSimulator(support="feet").recipe().startswith("Drake feet (")
     assert DrakeSimulator(support="spheres").recipe().startswith("naive: ")
-    assert "tamsi contact" in DrakeSimulator(contact_approximation="tamsi").recipe()
+    assert "lagged contact" in DrakeSimulator(contact_approximation="lagged").recipe()
 
 
 def test_converges_in_dt_with_a_light_finger():
     # Figure 5 triangle, s0 = 0.108 m (reports/engines/drake-accuracy/dt-*.json): a 10 kg
     # finger gives 0.046 / 0.045 deg at dt 1 / 0.5 ms; a 1e5 kg one 0.075 / 0.234 deg, because
     # SAP's stopping test is relative to the momentum, which the heavy finger dominates, so
-    # the object's force error grows like 1/dt
+    # the object's force error grows like 1/dt (measured with SAP's lagged model and a
+    # 1e5 N/m finger contact, the defaults then: pinned here)
     sc = scenario("figure5-triangle", 0.108083333)
-    e1, _ = errors(sc, dt=1e-3)
-    e2, _ = errors(sc, dt=5e-4)
+    sap = {"contact_approximation": "lagged", "finger_stiffness": 1e5}
+    e1, _ = errors(sc, dt=1e-3, **sap)
+    e2, _ = errors(sc, dt=5e-4, **sap)
     assert abs(e1["u_max_deg"] - e2["u_max_deg"]) < 0.01
-    heavy, _ = errors(sc, dt=5e-4, finger_mass=1e5)
+    heavy, _ = errors(sc, dt=5e-4, finger_mass=1e5, **sap)
     assert heavy["u_max_deg"] > e2["u_max_deg"] + 0.1
 
 
@@ -221,7 +223,13 @@ def test_pressed_feet_push_like_prismatic_feet():
     # the vertical dof of a foot does not enter the planar push: same max |du| to 1e-4 deg
     # at 36 points (feet-vs-pressed.json: 1.698 deg both at 36, 0.075 both at 144 points)
     sc = scenario("figure5-triangle", 0.108083333)
-    common = {"support_points": 36, "finger_mass": 1e5, "walls": "convex"}
+    common = {
+        "support_points": 36,
+        "finger_mass": 1e5,
+        "walls": "convex",
+        "contact_approximation": "lagged",  # the measured configuration (the defaults then)
+        "finger_stiffness": 1e5,
+    }
     feet, _ = errors(sc, support="feet", **common)
     pressed, _ = errors(sc, support="pressed", **common)
     assert abs(feet["u_max_deg"] - pressed["u_max_deg"]) < 1e-3
@@ -232,3 +240,16 @@ def test_pressed_feet_refuse_the_models_whose_friction_lifts_the_contact():
     for approx in ("sap", "similar"):
         with pytest.raises(ScenarioError, match="contact_approximation"):
             pushpose.make_backend("drake", contact_approximation=approx).run(sc)
+
+
+def test_frictionless_push_keeps_contact_as_long_as_the_model():
+    # frictionless-triangle, s0 = 0.002 m: the normal force fades to 0 at 0.72 s. With a
+    # 1e5 N/m finger contact its depth F / k reached 0 a few steps early, Drake reports a
+    # point pair only at positive depth, and the object was lost at 0.68 s (the reference
+    # check's grace is 0.02 s); at the default 3e4 N/m it is not (max |du| 0.000 deg,
+    # reports/engines/drake-tangent/default-all.json, sample 0)
+    sc = scenario("frictionless-triangle", 0.002)
+    err, traj = errors(sc)
+    assert err["u_max_deg"] < 0.01
+    with pytest.raises(pushpose.BackendError, match="lost the object"):
+        pushpose.make_backend("drake", finger_stiffness=1e5).run(sc)

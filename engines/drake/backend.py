@@ -232,18 +232,29 @@ class DrakeSimulator(EngineSimulator):
     settings = SETTINGS
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
-        ("default", "default", {}, "pressed feet, 144 Gauss points, lagged, 10 kg finger"),
+        (
+            "default",
+            "default",
+            {},
+            "pressed feet, 144 Gauss points, TAMSI, 10 kg finger, 3e4 N/m finger contact, tangent walls",
+        ),
         (
             "best",
             "best",
-            {"support_points": 400, "contact_approximation": "tamsi", "dt": 5e-4},
-            "pressed feet, 441 Gauss points, TAMSI, dt 0.5 ms",
+            {"support_points": 400, "contact_approximation": "tamsi", "dt": 5e-4, "finger_stiffness": 1e5},
+            "pressed feet, 441 Gauss points, TAMSI, dt 0.5 ms, 1e5 N/m finger contact",
         ),
         (
             "feet",
             "alternative",
-            {"support": "feet", "support_points": 36, "finger_mass": 1e5},
-            "feet on prismatic joints, 36 Gauss points, 1e5 kg finger (the earlier default)",
+            {
+                "support": "feet",
+                "support_points": 36,
+                "finger_mass": 1e5,
+                "contact_approximation": "lagged",
+                "finger_stiffness": 1e5,
+            },
+            "feet on prismatic joints, 36 Gauss points, lagged, 1e5 kg finger (an earlier default)",
         ),
         ("naive", "naive", {"support": "spheres"}, "spheres welded to a free body"),
         (
@@ -265,7 +276,12 @@ class DrakeSimulator(EngineSimulator):
             {"contact_approximation": "sap", "support": "feet", "support_points": 36},
             "36 feet on prismatic joints with the SAP contact model",
         ),
-        ("tamsi", "alternative", {"contact_approximation": "tamsi"}, "feet with the TAMSI solver"),
+        (
+            "lagged",
+            "alternative",
+            {"contact_approximation": "lagged", "finger_stiffness": 1e5},
+            "pressed feet with SAP's lagged model and a 1e5 N/m finger contact (the earlier default)",
+        ),
     )
 
     @classmethod

@@ -96,7 +96,7 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "contact_approximation",
-        "lagged",
+        "tamsi",
         "",
         "MultibodyPlant discrete_contact_approximation: 'tamsi' (the TAMSI solver) or "
         "'lagged', 'similar', 'sap' (the SAP solver with that contact model)",
@@ -111,9 +111,12 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "finger_stiffness",
-        1e5,
+        3e4,
         "N/m",
-        "point-contact stiffness of the finger on the object's walls",
+        "point-contact stiffness of the finger on the object's walls (1e5 lost two frictionless "
+        "pushes early: as the normal force fades, its depth F/k reaches 0 and the point pair, "
+        "reported only at positive depth, drops out a few steps early; 1e4 turned one Figure 5 "
+        "push 1.49 deg off)",
         minimum=1e-9,
     ),
     Setting(
