@@ -11,7 +11,8 @@ Oracles:
 * the naive recipe (spheres welded to a free body) is run too, to show the error it is kept for.
 
 Tolerances are the measured errors with a margin of about two to three (measured with the
-default 36 Gauss feet, lagged, dt = 1 ms; see each test).
+default 36 Gauss feet, lagged, dt = 1 ms; see each test). The pushes at the current
+defaults (TAMSI, 3e4 N/m finger contact) are in reports/engines/drake-tangent/test-cases.json.
 """
 
 from __future__ import annotations
@@ -77,7 +78,8 @@ def test_bad_setting_names_the_key():
 
 def test_triangle_agrees_with_the_analytic_model_and_tracks_the_finger():
     # measured 0.023 deg (u and theta), finger tracking 3.5e-8 m (a 10 kg finger whose
-    # velocity is reset every step: the contact force moves it F dt^2 / m per step)
+    # velocity is reset every step: the contact force moves it F dt^2 / m per step); at the
+    # current defaults 0.020 deg and 3.8e-8 m (test-cases.json)
     err, traj = errors(scenario("figure5-triangle", 0.05))
     assert err["u_max_deg"] < 0.06
     assert err["theta_end_deg"] < 0.06
@@ -88,7 +90,8 @@ def test_triangle_agrees_with_the_analytic_model_and_tracks_the_finger():
 
 def test_naive_spheres_are_far_off_where_the_feet_are_not():
     # s0 = 0.20: feet 0.155 deg, welded spheres on a free body 4.9 deg (the push at wall
-    # height tilts the body and loads the leading spheres)
+    # height tilts the body and loads the leading spheres); at the current defaults 0.026
+    # and 6.26 deg (test-cases.json)
     sc = scenario("figure5-triangle", 0.20)
     feet, _ = errors(sc)
     naive, _ = errors(sc, support="spheres")
@@ -167,13 +170,14 @@ def test_hydroelastic_pressure_is_uniform_and_carries_the_weight():
 
 
 def test_shifted_pressure_agrees():
-    # linear density 1 + 8 x: measured 0.021 deg
+    # linear density 1 + 8 x: measured 0.021 deg (0.041 at the current defaults, test-cases.json)
     err, _ = errors(scenario("figure5-triangle-shifted-pressure", 0.05))
     assert err["u_max_deg"] < 0.06
 
 
 def test_finger_friction_obeys_coulomb_and_agrees():
-    # mu_c = 0.213: measured 0.145 deg against the analytic model
+    # mu_c = 0.213: measured 0.145 deg against the analytic model (0.045 at the current
+    # defaults, test-cases.json)
     sc = scenario("figure5-triangle-finger-friction", 0.05)
     err, traj = errors(sc)
     assert err["u_max_deg"] < 0.35
@@ -185,7 +189,7 @@ def test_finger_friction_obeys_coulomb_and_agrees():
 
 def test_time_step_divides_the_output_interval():
     # dt = 3 ms does not divide 10 ms rows: the backend steps at 2.5 ms, and still agrees
-    # (measured 0.056 deg at s0 = 0.05)
+    # (measured 0.056 deg at s0 = 0.05, also at the current defaults, test-cases.json)
     err, traj = errors(scenario("figure5-triangle", 0.05), dt=3e-3)
     assert traj.meta["dt_min_s"] == pytest.approx(2.5e-3)
     assert traj.meta["steps"] == 400  # pressed feet: no settling steps

@@ -174,9 +174,10 @@ def test_drake_reports_the_exact_contact_on_the_tangent_box(name):
 
 @pytest.mark.parametrize(
     ("name", "sample", "bound"),
-    # the default's worst non-sensitive samples: measured 0.070 and 0.129 deg (with the
-    # wall boxes this replaced: 0.642 and 0.701 deg; default-ellipses.json in
-    # reports/engines/drake-accuracy)
+    # measured 0.070 and 0.129 deg with SAP's lagged model (reports/engines/drake-tangent/
+    # default-ellipses.json, the worst non-sensitive samples), 0.063 and 0.136 deg at the
+    # defaults (TAMSI, 3e4 N/m; default-all.json); with the wall boxes this replaced 0.642
+    # and 0.701 deg (reports/engines/drake-accuracy/default-ellipses.json)
     [("disc-ellipse", 4, 0.2), ("ellipse-ellipse", 16, 0.3)],
 )
 def test_ellipse_pushes_agree_with_the_analytic_model(name, sample, bound):
