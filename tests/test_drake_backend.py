@@ -253,7 +253,7 @@ def test_frictionless_push_keeps_contact_as_long_as_the_model():
     # check's grace is 0.02 s); at the default 3e4 N/m it is not (max |du| 0.000 deg,
     # reports/engines/drake-tangent/default-all.json, sample 0)
     sc = scenario("frictionless-triangle", 0.002)
-    err, traj = errors(sc)
+    err, _ = errors(sc)
     assert err["u_max_deg"] < 0.01
     with pytest.raises(pushpose.BackendError, match="lost the object"):
         pushpose.make_backend("drake", finger_stiffness=1e5).run(sc)
