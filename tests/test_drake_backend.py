@@ -250,8 +250,9 @@ def test_frictionless_push_keeps_contact_as_long_as_the_model():
     # frictionless-triangle, s0 = 0.002 m: the normal force fades to 0 at 0.72 s. With a
     # 1e5 N/m finger contact its depth F / k reached 0 a few steps early, Drake reports a
     # point pair only at positive depth, and the object was lost at 0.68 s (the reference
-    # check's grace is 0.02 s); at the default 3e4 N/m it is not (max |du| 0.000 deg,
-    # reports/engines/drake-tangent/default-all.json, sample 0)
+    # check's grace is 0.02 s); at the default 3e4 N/m the pair holds to 0.69 s, a row
+    # inside the grace (reports/engines/drake-tangent/trace_frictionless.txt; max |du|
+    # 0.000 deg, default-all.json, sample 0)
     sc = scenario("frictionless-triangle", 0.002)
     err, _ = errors(sc)
     assert err["u_max_deg"] < 0.01
