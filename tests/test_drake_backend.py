@@ -11,7 +11,8 @@ Oracles:
 * the naive recipe (spheres welded to a free body) is run too, to show the error it is kept for.
 
 Tolerances are the measured errors with a margin of about two to three (measured with the
-default 36 Gauss feet, lagged, dt = 1 ms; see each test).
+default 36 Gauss feet, lagged, dt = 1 ms; see each test). The pushes at the current
+defaults (TAMSI, 3e4 N/m finger contact) are in reports/engines/drake-tangent/test-cases.json.
 """
 
 from __future__ import annotations
@@ -77,7 +78,8 @@ def test_bad_setting_names_the_key():
 
 def test_triangle_agrees_with_the_analytic_model_and_tracks_the_finger():
     # measured 0.023 deg (u and theta), finger tracking 3.5e-8 m (a 10 kg finger whose
-    # velocity is reset every step: the contact force moves it F dt^2 / m per step)
+    # velocity is reset every step: the contact force moves it F dt^2 / m per step); at the
+    # current defaults 0.020 deg and 3.8e-8 m (test-cases.json)
     err, traj = errors(scenario("figure5-triangle", 0.05))
     assert err["u_max_deg"] < 0.06
     assert err["theta_end_deg"] < 0.06
@@ -88,7 +90,8 @@ def test_triangle_agrees_with_the_analytic_model_and_tracks_the_finger():
 
 def test_naive_spheres_are_far_off_where_the_feet_are_not():
     # s0 = 0.20: feet 0.155 deg, welded spheres on a free body 4.9 deg (the push at wall
-    # height tilts the body and loads the leading spheres)
+    # height tilts the body and loads the leading spheres); at the current defaults 0.026
+    # and 6.26 deg (test-cases.json)
     sc = scenario("figure5-triangle", 0.20)
     feet, _ = errors(sc)
     naive, _ = errors(sc, support="spheres")
@@ -167,13 +170,14 @@ def test_hydroelastic_pressure_is_uniform_and_carries_the_weight():
 
 
 def test_shifted_pressure_agrees():
-    # linear density 1 + 8 x: measured 0.021 deg
+    # linear density 1 + 8 x: measured 0.021 deg (0.041 at the current defaults, test-cases.json)
     err, _ = errors(scenario("figure5-triangle-shifted-pressure", 0.05))
     assert err["u_max_deg"] < 0.06
 
 
 def test_finger_friction_obeys_coulomb_and_agrees():
-    # mu_c = 0.213: measured 0.145 deg against the analytic model
+    # mu_c = 0.213: measured 0.145 deg against the analytic model (0.045 at the current
+    # defaults, test-cases.json)
     sc = scenario("figure5-triangle-finger-friction", 0.05)
     err, traj = errors(sc)
     assert err["u_max_deg"] < 0.35
@@ -185,7 +189,7 @@ def test_finger_friction_obeys_coulomb_and_agrees():
 
 def test_time_step_divides_the_output_interval():
     # dt = 3 ms does not divide 10 ms rows: the backend steps at 2.5 ms, and still agrees
-    # (measured 0.056 deg at s0 = 0.05)
+    # (measured 0.056 deg at s0 = 0.05, also at the current defaults, test-cases.json)
     err, traj = errors(scenario("figure5-triangle", 0.05), dt=3e-3)
     assert traj.meta["dt_min_s"] == pytest.approx(2.5e-3)
     assert traj.meta["steps"] == 400  # pressed feet: no settling steps
@@ -198,22 +202,24 @@ def test_recipe_names_the_support_and_contact_model():
     from pushpose.engines.drake.backend import DrakeSimulator
 
     assert DrakeSimulator().recipe().startswith("Drake pressed feet (")
-    assert ", lagged contact, N = 144, " in DrakeSimulator().recipe()
+    assert ", tamsi contact, N = 144, " in DrakeSimulator().recipe()
     assert DrakeSimulator(support="feet").recipe().startswith("Drake feet (")
     assert DrakeSimulator(support="spheres").recipe().startswith("naive: ")
-    assert "tamsi contact" in DrakeSimulator(contact_approximation="tamsi").recipe()
+    assert "lagged contact" in DrakeSimulator(contact_approximation="lagged").recipe()
 
 
 def test_converges_in_dt_with_a_light_finger():
     # Figure 5 triangle, s0 = 0.108 m (reports/engines/drake-accuracy/dt-*.json): a 10 kg
     # finger gives 0.046 / 0.045 deg at dt 1 / 0.5 ms; a 1e5 kg one 0.075 / 0.234 deg, because
     # SAP's stopping test is relative to the momentum, which the heavy finger dominates, so
-    # the object's force error grows like 1/dt
+    # the object's force error grows like 1/dt (measured with SAP's lagged model and a
+    # 1e5 N/m finger contact, the defaults then: pinned here)
     sc = scenario("figure5-triangle", 0.108083333)
-    e1, _ = errors(sc, dt=1e-3)
-    e2, _ = errors(sc, dt=5e-4)
+    sap = {"contact_approximation": "lagged", "finger_stiffness": 1e5}
+    e1, _ = errors(sc, dt=1e-3, **sap)
+    e2, _ = errors(sc, dt=5e-4, **sap)
     assert abs(e1["u_max_deg"] - e2["u_max_deg"]) < 0.01
-    heavy, _ = errors(sc, dt=5e-4, finger_mass=1e5)
+    heavy, _ = errors(sc, dt=5e-4, finger_mass=1e5, **sap)
     assert heavy["u_max_deg"] > e2["u_max_deg"] + 0.1
 
 
@@ -221,7 +227,13 @@ def test_pressed_feet_push_like_prismatic_feet():
     # the vertical dof of a foot does not enter the planar push: same max |du| to 1e-4 deg
     # at 36 points (feet-vs-pressed.json: 1.698 deg both at 36, 0.075 both at 144 points)
     sc = scenario("figure5-triangle", 0.108083333)
-    common = {"support_points": 36, "finger_mass": 1e5, "walls": "convex"}
+    common = {
+        "support_points": 36,
+        "finger_mass": 1e5,
+        "walls": "convex",
+        "contact_approximation": "lagged",  # the measured configuration (the defaults then)
+        "finger_stiffness": 1e5,
+    }
     feet, _ = errors(sc, support="feet", **common)
     pressed, _ = errors(sc, support="pressed", **common)
     assert abs(feet["u_max_deg"] - pressed["u_max_deg"]) < 1e-3
@@ -232,3 +244,17 @@ def test_pressed_feet_refuse_the_models_whose_friction_lifts_the_contact():
     for approx in ("sap", "similar"):
         with pytest.raises(ScenarioError, match="contact_approximation"):
             pushpose.make_backend("drake", contact_approximation=approx).run(sc)
+
+
+def test_frictionless_push_keeps_contact_as_long_as_the_model():
+    # frictionless-triangle, s0 = 0.002 m: the normal force fades to 0 at 0.72 s. With a
+    # 1e5 N/m finger contact its depth F / k reached 0 a few steps early, Drake reports a
+    # point pair only at positive depth, and the object was lost at 0.68 s (the reference
+    # check's grace is 0.02 s); at the default 3e4 N/m the pair holds to 0.69 s, a row
+    # inside the grace (reports/engines/drake-tangent/trace_frictionless.txt; max |du|
+    # 0.000 deg, default-all.json, sample 0)
+    sc = scenario("frictionless-triangle", 0.002)
+    err, _ = errors(sc)
+    assert err["u_max_deg"] < 0.01
+    with pytest.raises(pushpose.BackendError, match="lost the object"):
+        pushpose.make_backend("drake", finger_stiffness=1e5).run(sc)

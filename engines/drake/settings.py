@@ -67,14 +67,18 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "walls",
-        "boxes",
+        "tangent",
         "",
         "the walls the finger touches: 'convex' (one convex prism, or the ellipsoid of "
         "ellipse_walls; a disc finger is a cylinder; Drake's penetration query is FCL's portal "
-        "refinement) or 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
+        "refinement), 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
         "a disc finger is a sphere at wall height, whose penetration of a box is in closed form; "
-        "an acute polygon vertex keeps a 1 um post; an ellipse finger always meets the convex prism)",
-        choices=("boxes", "convex"),
+        "an acute polygon vertex keeps a 1 um post; an ellipse finger always meets the convex prism) "
+        "or 'tangent' (a polygon: as 'boxes'; an ellipse: one box on its tangent plane at the "
+        "contact, re-posed before every step, and an ellipse finger a sphere re-posed so that it "
+        "touches the box at the finger's contact point, so the box-sphere query gives the exact "
+        "normal and depth)",
+        choices=("tangent", "boxes", "convex"),
     ),
     Setting(
         "ellipse_walls",
@@ -92,7 +96,7 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "contact_approximation",
-        "lagged",
+        "tamsi",
         "",
         "MultibodyPlant discrete_contact_approximation: 'tamsi' (the TAMSI solver) or "
         "'lagged', 'similar', 'sap' (the SAP solver with that contact model)",
@@ -107,9 +111,12 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "finger_stiffness",
-        1e5,
+        3e4,
         "N/m",
-        "point-contact stiffness of the finger on the object's walls",
+        "point-contact stiffness of the finger on the object's walls (1e5 lost two frictionless "
+        "pushes early: as the normal force fades, its depth F/k reaches 0 and the point pair, "
+        "reported only at positive depth, drops out a few steps early; 1e4 turned one Figure 5 "
+        "push 1.49 deg off)",
         minimum=1e-9,
     ),
     Setting(
