@@ -79,6 +79,10 @@ SIGMA_FLOOR_DEG = 0.1
 #: grid spacing of the ideal observer (m)
 IDEAL_SPACING_M = 1e-4
 METHODS = ("trace", "three_contact", "ideal")
+#: the sweeps' data: the analytic model, pymunk, MuJoCo at its default and at its best
+#: recipe (``mujoco@best``: the engine's error against the model is smaller, the noise draws
+#: are MuJoCo's own, so the two MuJoCo rows are a paired comparison)
+DEFAULT_BACKENDS = ("analytic", "pymunk", "mujoco", "mujoco@best")
 OUTCOMES = ("success", "ambiguous", "wrong", "none", "no_data")
 
 
@@ -133,26 +137,46 @@ def analytic_trace(model: PushModel, s0s: Sequence[float], times: np.ndarray) ->
     return out
 
 
+def backend_spec(spec: str) -> tuple[str, dict[str, Any]]:
+    """``ENGINE`` or ``ENGINE@RECIPE`` (a recipe of the engine's ``scorecard_recipes``, e.g.
+    ``mujoco@best``) -> (engine name, constructor settings). Unknown recipe: ScenarioError
+    naming the known ones (key ``--backend``)."""
+    from pushpose.errors import ScenarioError
+    from pushpose.studies.scorecard import recipes_for
+
+    name, _, recipe = spec.partition("@")
+    if not recipe:
+        return name, {}
+    known = {r.name: dict(r.settings) for r in recipes_for(name)}
+    if recipe not in known:
+        raise ScenarioError(
+            f"unknown recipe '{recipe}' of '{name}' (known: {', '.join(known)})", key="--backend"
+        )
+    return name, known[recipe]
+
+
 def engine_trace(sample: Scenario, backend: str, cache: Path) -> Trace:
-    """The trace of ``sample`` on ``backend`` (deg), cached in ``cache`` under a hash of the
-    sample, the backend and its settings."""
+    """The trace of ``sample`` on ``backend`` (deg; ``ENGINE`` or ``ENGINE@RECIPE``,
+    :func:`backend_spec`), cached in ``cache`` under a hash of the sample, the engine and
+    its settings."""
     import pushpose
     from pushpose.errors import BackendError
     from pushpose.registry import make_backend
 
-    be = make_backend(backend)
+    engine, overrides = backend_spec(backend)
+    be = make_backend(engine, **overrides)
     key = hashlib.sha256(
         repr(
             (
                 1,
                 pushpose.__version__,
                 asdict(sample) | {"source": None},
-                backend,
+                engine,
                 sorted(be.settings_for(sample).items()),
             )
         ).encode()
     ).hexdigest()[:16]
-    path = cache / backend / f"{sample.name}-{sample.start.s0:.6f}-{key}.npz"
+    path = cache / engine / f"{sample.name}-{sample.start.s0:.6f}-{key}.npz"
     if path.exists():
         with np.load(path) as z:
             return Trace(z["t"], z["u"], float(z["lost_t"]), str(z["status"]))
@@ -203,6 +227,12 @@ class IdealObserver:
         Y0 = np.stack([b.x[:, 0], b.y[:, 0], b.theta[:, 0]], axis=1)
         self.poses = np.column_stack([Y0[:, 0], Y0[:, 1], np.degrees(Y0[:, 2])])
         self.wrap = not isinstance(model.shape, PolygonShape)
+        shape = model.shape
+        self.edge_bounds = (
+            [(float(shape.S[k]), float(shape.S[k + 1])) for k in range(len(shape.vertices))]
+            if isinstance(shape, PolygonShape)
+            else []
+        )
 
     def observe(self, u_deg: np.ndarray, sigma_deg: float) -> dict[str, Any]:
         """Status and candidates for readings ``u_deg`` (k,) at the first k times."""
@@ -233,7 +263,52 @@ class IdealObserver:
             "status": status,
             "candidates": [tuple(self.poses[i]) for i in keep],
             "s0": [float(self.s0[i]) for i in keep],
+            "ll": ll,
+            "ll_best": float(ll[best]),
         }
+
+    def in_lr_interval(self, ll: np.ndarray, ll_best: float, s_true: float, s_cands: Sequence[float]) -> bool:
+        """Whether the start ``s_true`` (m), itself not rejected by the 99 % test, lies in
+        the likelihood-ratio interval of one of the candidates ``s_cands`` (m): the run of
+        grid starts on the candidate's piece around it that the same test does not reject
+        against ``ll_best`` (``ll`` (n,) this observer's grid log-likelihood of the same
+        readings), out to (excluding) the first rejected start on each side or the piece's
+        end. A symmetric shape's equivalent starts of ``s_true`` count too."""
+        keep = 2.0 * (ll_best - ll) <= lr_threshold()
+        n = len(self.s0)
+        per = self.model.shape.perimeter
+        sym = self.model.shape.symmetry_order()
+        truths = [(s_true + q * per / sym) % per for q in range(sym)]
+        for sc in s_cands:
+            c = int(np.argmin(np.abs((self.s0 - sc + per / 2) % per - per / 2)))
+            if not keep[c]:
+                continue
+            a = b = c
+            if self.wrap:
+                steps = 0
+                while keep[(a - 1) % n] and steps < n:
+                    a, steps = a - 1, steps + 1
+                while keep[(b + 1) % n] and steps < n:
+                    b, steps = b + 1, steps + 1
+                if steps >= n - 1:
+                    return True
+                lo = self.s0[(a - 1) % n] + ((a - 1) // n) * per
+                hi = self.s0[(b + 1) % n] + ((b + 1) // n) * per
+                for st in truths:
+                    for shift in (-per, 0.0, per):
+                        if lo < st + shift < hi:
+                            return True
+                continue
+            pid = self.piece[c]
+            while a > 0 and self.piece[a - 1] == pid and keep[a - 1]:
+                a -= 1
+            while b < n - 1 and self.piece[b + 1] == pid and keep[b + 1]:
+                b += 1
+            lo = self.s0[a - 1] if a > 0 and self.piece[a - 1] == pid else self.edge_bounds[pid][0]
+            hi = self.s0[b + 1] if b < n - 1 and self.piece[b + 1] == pid else self.edge_bounds[pid][1]
+            if any(lo < st < hi for st in truths):
+                return True
+        return False
 
 
 def _outcome(status: str, poses: list, truth, symmetry: int) -> tuple[str, bool]:
@@ -298,7 +373,9 @@ def evaluate(
         for m in METHODS:
             row[f"{m}_outcome"], row[f"{m}_true_found"] = "no_data", False
         return row
-    u = noisy(tr.u, sigma, seed, sc.name, f"{s0:.9f}", backend, rep, f"{sc.duration:g}")
+    # an engine's recipes (ENGINE@RECIPE) get the engine's noise draws: a paired comparison
+    engine = backend.partition("@")[0]
+    u = noisy(tr.u, sigma, seed, sc.name, f"{s0:.9f}", engine, rep, f"{sc.duration:g}")
     sig_used = max(sigma, SIGMA_FLOOR_DEG)
     t0 = time.perf_counter()
     res = sense_trace(sc, tr.t, u, sigma=sig_used, table=table)
@@ -308,6 +385,11 @@ def evaluate(
     )
     row["trace_n"] = len(res.candidates)
     if res.candidates:
+        # the candidate nearest the truth: its centroid distance (m) and s0 error in its s0_std
+        near = min(res.candidates, key=lambda c: pose_distance((c.x, c.y, c.theta), truth, sym))
+        row["trace_nearest_m"] = pose_distance((near.x, near.y, near.theta), truth, sym)[0]
+        err = _s0_error(near.s0, s0, model, (near.x, near.y, near.theta), truth, sym)
+        row["trace_nearest_z"] = abs(err) / near.s0_std if near.s0_std > 0 else math.inf
         c = res.candidates[0]
         row["trace_s0"], row["trace_s0_std"] = c.s0, c.s0_std
         row["trace_ll"] = c.log_likelihood
@@ -317,7 +399,43 @@ def evaluate(
     )
     obs = ideal.observe(u, sig_used)
     row["ideal_outcome"], row["ideal_true_found"] = _outcome(obs["status"], obs["candidates"], truth, sym)
+    _lr_checks(row, model, ideal, obs, s0, tr, u, sig_used, res)
     return row
+
+
+def _lr_checks(row: dict, model: PushModel, ideal: IdealObserver, obs: dict, s0: float, tr, u, sig_used, res):
+    """The likelihood-ratio view of the answer, beside the strict 1 mm one: the exact
+    log-likelihood of the true start (``truth_ll``), and per method (trace, ideal)
+    whether the same 99 % test rejects the truth against the method's best
+    (``M_truth_rejected``: 2 (log L_best - log L_truth) > the threshold; Wilks: about 1 %
+    of traces) and whether the truth lies in one of the method's candidates' likelihood
+    -ratio intervals on the ideal observer's grid (``M_truth_in_interval``,
+    :meth:`IdealObserver.in_lr_interval`)."""
+    sig = math.radians(sig_used)
+    ut = push_many(model, np.array([s0]), np.concatenate([[0.0], tr.t])).u[0, 1:]
+    rss = float(np.sum((ut - np.radians(u)) ** 2))
+    k = len(u)
+    truth_ll = (
+        -0.5 * rss / sig**2 - k * math.log(sig * math.sqrt(2 * math.pi)) if math.isfinite(rss) else -math.inf
+    )
+    row["truth_ll"] = truth_ll
+    thr = lr_threshold()
+    answers = {
+        "trace": (res.candidates[0].log_likelihood, [c.s0 for c in res.candidates])
+        if res.candidates
+        else None,
+        "ideal": (obs["ll_best"], obs["s0"]) if obs["candidates"] else None,
+    }
+    for m, ans in answers.items():
+        if ans is None:
+            row[f"{m}_truth_rejected"], row[f"{m}_truth_in_interval"] = True, False
+            continue
+        ll_best, s_cands = ans
+        rejected = not 2.0 * (ll_best - truth_ll) <= thr
+        row[f"{m}_truth_rejected"] = rejected
+        row[f"{m}_truth_in_interval"] = (not rejected) and ideal.in_lr_interval(
+            obs["ll"], ll_best, s0, s_cands
+        )
 
 
 def _mismatch(tr: Trace, ref: Trace) -> float:
@@ -370,9 +488,66 @@ def summarize(df: pd.DataFrame, keys: Sequence[str]) -> pd.DataFrame:
                 "success_where_ideal_success": float((o[ideal_right] == "success").mean())
                 if ideal_right.any()
                 else math.nan,
+                **_lr_summary(g, m, amb),
             }
             rows.append(r)
     return pd.DataFrame(rows)
+
+
+#: the likelihood-ratio columns of :func:`summarize` (trace and ideal only)
+LR_COLUMNS = (
+    "ambiguous_true_in_lr",
+    "ambiguous_true_found_or_in_lr",
+    "ambiguous_misses",
+    "misses_in_interval",
+    "misses_not_rejected_outside",
+    "misses_rejected",
+    "truth_not_rejected",
+    "search_misses",
+)
+
+
+#: the counts among them (printed as integers)
+COUNT_COLUMNS = frozenset(
+    [
+        "ambiguous_misses",
+        "misses_in_interval",
+        "misses_not_rejected_outside",
+        "misses_rejected",
+        "search_misses",
+    ]
+)
+
+
+def _lr_summary(g: pd.DataFrame, m: str, amb: pd.Series) -> dict[str, float]:
+    """The likelihood-ratio measures beside the strict ones (NaN where not measured):
+    ``ambiguous_true_in_lr`` the share of ambiguous answers whose true start lies in a
+    candidate's 99 % likelihood-ratio interval (``ambiguous_true_found_or_in_lr``: that or
+    a candidate within 1 mm / 0.5 deg); of the ambiguous answers without a
+    candidate within 1 mm (``ambiguous_misses``), how many have the truth inside a
+    candidate's interval, not rejected yet outside every candidate's interval (a surviving
+    optimum the method did not report), or rejected by the test; ``truth_not_rejected``
+    over every answered trace (Wilks: about 99 %); ``search_misses`` (trace) the traces whose
+    best log-likelihood is below the true start's by more than 0.5."""
+    out = dict.fromkeys(LR_COLUMNS, math.nan)
+    col_in, col_rej = f"{m}_truth_in_interval", f"{m}_truth_rejected"
+    if col_in not in g:
+        return out
+    inside = g[col_in].fillna(False).astype(bool)
+    rejected = g[col_rej].fillna(True).astype(bool)
+    answered = g[f"{m}_outcome"].isin(["success", "wrong", "ambiguous"])
+    miss = amb & ~g[f"{m}_true_found"].fillna(False).astype(bool)
+    out["ambiguous_true_in_lr"] = float(inside[amb].mean()) if amb.any() else math.nan
+    found = g[f"{m}_true_found"].fillna(False).astype(bool)
+    out["ambiguous_true_found_or_in_lr"] = float((inside | found)[amb].mean()) if amb.any() else math.nan
+    out["ambiguous_misses"] = int(miss.sum())
+    out["misses_in_interval"] = int((miss & inside).sum())
+    out["misses_not_rejected_outside"] = int((miss & ~inside & ~rejected).sum())
+    out["misses_rejected"] = int((miss & rejected).sum())
+    out["truth_not_rejected"] = float((~rejected[answered]).mean()) if answered.any() else math.nan
+    if m == "trace" and "truth_ll" in g:
+        out["search_misses"] = int(((g["truth_ll"] - g["trace_ll"]) > 0.5).sum())
+    return out
 
 
 def calibration(df: pd.DataFrame) -> dict[str, float]:
@@ -388,7 +563,9 @@ def _md_table(df: pd.DataFrame, cols: Sequence[str]) -> list[str]:
         cells = []
         for c in cols:
             v = r[c]
-            if isinstance(v, float):
+            if isinstance(v, float) and c in COUNT_COLUMNS:
+                cells.append(f"{int(v)}" if math.isfinite(v) else "")
+            elif isinstance(v, float):
                 cells.append("" if not math.isfinite(v) else (f"{v:.3f}" if abs(v) < 10 else f"{v:.0f}"))
             else:
                 cells.append(str(v))
@@ -450,7 +627,7 @@ def run_trace_study(
     out_dir: str | Path = "reports/trace",
     *,
     scenarios: Sequence[str] = ("figure5-triangle", "hexagon"),
-    backends: Sequence[str] = ("analytic", "pymunk", "mujoco"),
+    backends: Sequence[str] = DEFAULT_BACKENDS,
     sigmas: Sequence[float] = (0.0, 0.5, 1.0, 2.0),
     reps: int = 3,
     durations: Sequence[float] = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0),
@@ -458,9 +635,15 @@ def run_trace_study(
     samples: int | None = None,
     cache: str | Path | None = None,
     progress: bool = True,
+    command: str = "python -m pushpose.studies.trace_study --out reports/trace",
 ) -> dict[str, Any]:
     """Run the sweeps and the push-duration study; write ``out_dir``/sweeps.csv,
-    sweeps_summary.csv, duration.csv, duration.png, summary.md; return the summary tables."""
+    sweeps_summary.csv, duration.csv, duration.png, summary.md; return the summary tables.
+    ``backends``: ``analytic`` or ``ENGINE[@RECIPE]`` (:func:`backend_spec`); ``command``
+    is recorded in summary.md and info.json with the code's commit."""
+    from pushpose.provenance import checkout_commit
+
+    commit = checkout_commit()
     out = Path(out_dir)
     output_folder(out)
     cache_p = Path(cache) if cache else out / "pushes"
@@ -488,6 +671,11 @@ def run_trace_study(
     atomic_write_text(out / "duration_summary.csv", dsum.to_csv(index=False, float_format="%.6g"))
     _plot_duration(out / "duration.png", dsum)
     info = {
+        "command": command,
+        "commit": commit,
+        "backends": list(backends),
+        "samples": samples,
+        "durations": list(durations),
         "elapsed_s": elapsed,
         "calibration": calib,
         "reps": reps,
@@ -533,12 +721,16 @@ def _write_md(path: Path, summ: pd.DataFrame, dsum: pd.DataFrame, info: dict) ->
         "ambiguous_true_found",
         "success_where_ideal_success",
     ]
+    samples = (
+        "every start of each sweep" if info["samples"] is None else f"{info['samples']} starts per sweep"
+    )
     lines = [
         "# Pose from the whole tactile trace",
         "",
-        "Written by `python -m pushpose.studies.trace_study --out reports/trace` "
+        f"Written by `{info['command']}` at commit `{info['commit']}` "
         f"(wall time {info['elapsed_s']:.0f} s). See the module docstring for the methods and outcomes.",
-        f"Noise repetitions per sample and sigma > 0: {info['reps']}; sensing assumes noise "
+        f"Data: {', '.join(info['backends'])}; {samples}; "
+        f"noise repetitions per sample and sigma > 0: {info['reps']}; sensing assumes noise "
         f"max(sigma, {info['sigma_floor_deg']} deg).",
         "",
         "Calibration (unique trace answers, sigma > 0): the true s0 within 2 s0_std in "
@@ -553,10 +745,47 @@ def _write_md(path: Path, summ: pd.DataFrame, dsum: pd.DataFrame, info: dict) ->
     lines += _md_table(piv, ["scenario", "backend", "sigma_deg", *METHODS])
     lines += ["", "## Every outcome", ""]
     lines += _md_table(summ, ["scenario", "backend", "sigma_deg", *cols])
+    lines += _lr_section(summ, ["scenario", "backend", "sigma_deg"])
     lines += ["", "## How long to push (Figure 5 triangle, sigma = 1 deg, analytic data)", ""]
     lines += _md_table(dsum, ["duration", *cols])
+    lines += _lr_section(dsum, ["duration"])
     lines += ["", "![success vs push duration](duration.png)", ""]
     atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def _lr_section(summ: pd.DataFrame, keys: list[str]) -> list[str]:
+    """The ambiguous answers under both measures (:func:`_lr_summary`), trace and ideal."""
+    sub = summ[summ["method"].isin(["trace", "ideal"]) & (summ["ambiguous"] > 0)]
+    lines = [
+        "",
+        "Ambiguous answers, two measures side by side: `ambiguous_true_found` (the target's: a "
+        "candidate within 1 mm / 0.5 deg of the truth) and `ambiguous_true_in_lr` (the truth inside a "
+        "candidate's 99 % likelihood-ratio interval on the ideal observer's 0.1 mm grid). The strict "
+        "misses are split: truth inside a candidate's interval but > 1 mm from its point; truth not "
+        "rejected yet outside every candidate's interval (a surviving optimum not reported); truth "
+        "rejected by the test. `truth_not_rejected`: over all answered traces (Wilks: about 99 %). "
+        "`search_misses`: trace answers whose best log-likelihood is below the truth's by more than 0.5.",
+        "",
+    ]
+    if "ambiguous_true_in_lr" not in sub or not len(sub):
+        return lines
+    return lines + _md_table(
+        sub,
+        [
+            *keys,
+            "method",
+            "ambiguous",
+            "ambiguous_true_found",
+            "ambiguous_true_in_lr",
+            "ambiguous_true_found_or_in_lr",
+            "ambiguous_misses",
+            "misses_in_interval",
+            "misses_not_rejected_outside",
+            "misses_rejected",
+            "truth_not_rejected",
+            "search_misses",
+        ],
+    )
 
 
 class IdealObserverJoint:
@@ -936,27 +1165,38 @@ def _span(v: pd.Series, scale: float = 1.0) -> str:
     return f"{scale * v.min():.2f} to {scale * v.max():.2f}" if len(v) else ""
 
 
-def mismatch_report(out_dir: str | Path = "reports/trace", backend: str = "mujoco") -> pd.DataFrame:
+def mismatch_report(
+    out_dir: str | Path = "reports/trace", backends: Sequence[str] = ("mujoco", "mujoco@best")
+) -> pd.DataFrame:
     """How far the engine's traces are from the analytic model at the wrong answers, from
-    ``out_dir``/sweeps.csv (no new pushes): per wrong unique trace answer on ``backend``'s
-    Figure 5 triangle data, its s0 error and s0_std, the same sample's answer on the
-    noise-free engine trace (at sigma = 0 the error is the model mismatch's bias alone),
-    the engine-minus-analytic RMS (``model_rms_deg``) over the assumed noise
-    max(sigma, SIGMA_FLOOR_DEG), and that mismatch as chi2 (readings x RMS^2 / sigma^2).
+    ``out_dir``/sweeps.csv (no new pushes): per ``backends`` entry (an engine, or an
+    engine at a recipe, side by side) and wrong unique trace answer on its Figure 5
+    triangle data, its s0 error and s0_std, the same sample's answer on the noise-free
+    engine trace (at sigma = 0 the error is the model mismatch's bias alone), the
+    engine-minus-analytic RMS (``model_rms_deg``) over the assumed noise
+    max(sigma, SIGMA_FLOOR_DEG), and that mismatch as chi2 (readings x RMS^2 / sigma^2);
+    per backend and sigma also every trace's wrong count and the median mismatch RMS.
     Writes mismatch.csv and mismatch.md."""
     out = Path(out_dir)
     df = pd.read_csv(out / "sweeps.csv")
-    m = df[(df["backend"] == backend) & (df["scenario"] == "figure5-triangle")].copy()
-    m["sigma_used"] = m["sigma_deg"].clip(lower=SIGMA_FLOOR_DEG)
-    m["mismatch_over_sigma"] = m["model_rms_deg"] / m["sigma_used"]
-    m["mismatch_chi2"] = m["readings"] * m["mismatch_over_sigma"] ** 2
-    exact = m[m["sigma_deg"] == 0.0].set_index("s0")
-    w = m[m["trace_outcome"] == "wrong"].copy()
-    w["bias_s0_err"] = exact.loc[w["s0"], "trace_s0_err"].to_numpy()
-    w["bias_outcome"] = exact.loc[w["s0"], "trace_outcome"].to_numpy()
-    w["err_over_std"] = (w["trace_s0_err"] / w["trace_s0_std"]).abs()
-    near = w[w["trace_s0_err"].abs() < 0.01]  # the same edge: not another pose
+    lines = [
+        "# Wrong answers on engine data: model mismatch",
+        "",
+        "Written by `python -m pushpose.studies.trace_study --part mismatch --out reports/trace` from "
+        "`reports/trace/sweeps.csv` (no new pushes). Figure 5 triangle. `bias` is the same sample's "
+        "s0 error on the noise-free engine trace (sigma = 0: model mismatch alone); `mismatch` is the "
+        "engine-minus-analytic RMS over the trace at the true start, over the assumed noise "
+        f"max(sigma, {SIGMA_FLOOR_DEG} deg). `mujoco@best` is MuJoCo at its best recipe with the same "
+        "noise draws as `mujoco`.",
+        "",
+        "| backend | sigma_deg | traces | wrong | wrong_all | median mismatch RMS (deg, all traces) "
+        "| same edge "
+        "| error (mm) | error / s0_std | bias (mm) | bias sign = error sign "
+        "| mismatch RMS (deg) | mismatch / sigma | mismatch chi2 | same chi2, right answers (median) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     cols = [
+        "backend",
         "sigma_deg",
         "s0",
         "rep",
@@ -970,31 +1210,37 @@ def mismatch_report(out_dir: str | Path = "reports/trace", backend: str = "mujoc
         "mismatch_chi2",
         "ideal_outcome",
     ]
+    wrongs = []
+    for backend in backends:
+        m = df[(df["backend"] == backend) & (df["scenario"] == "figure5-triangle")].copy()
+        if not len(m):
+            continue
+        m["sigma_used"] = m["sigma_deg"].clip(lower=SIGMA_FLOOR_DEG)
+        m["mismatch_over_sigma"] = m["model_rms_deg"] / m["sigma_used"]
+        m["mismatch_chi2"] = m["readings"] * m["mismatch_over_sigma"] ** 2
+        exact = m[m["sigma_deg"] == 0.0].set_index("s0")
+        w = m[m["trace_outcome"] == "wrong"].copy()
+        w["bias_s0_err"] = exact.loc[w["s0"], "trace_s0_err"].to_numpy()
+        w["bias_outcome"] = exact.loc[w["s0"], "trace_outcome"].to_numpy()
+        w["err_over_std"] = (w["trace_s0_err"] / w["trace_s0_std"]).abs()
+        wrongs.append(w)
+        near = w[w["trace_s0_err"].abs() < 0.01]  # the same edge: not another pose
+        for sigma, g_all in m.groupby("sigma_deg"):
+            g = w[w["sigma_deg"] == sigma]
+            ng = near[near["sigma_deg"] == sigma]
+            right = g_all[g_all["trace_outcome"] == "success"]
+            same_sign = int((np.sign(ng["trace_s0_err"]) == np.sign(ng["bias_s0_err"])).sum())
+            lines.append(
+                f"| {backend} | {sigma:g} | {len(g_all)} | {len(g)} | {len(g) / len(g_all):.3f} "
+                f"| {g_all['model_rms_deg'].median():.3f} | {len(ng)} "
+                f"| {_span(ng['trace_s0_err'].abs(), 1e3)} "
+                f"| {_span(ng['err_over_std'])} | {_span(ng['bias_s0_err'].abs(), 1e3)} "
+                f"| {same_sign} of {len(ng)} | {_span(g['model_rms_deg'])} "
+                f"| {_span(g['mismatch_over_sigma'])} | {_span(g['mismatch_chi2'])} "
+                f"| {right['mismatch_chi2'].median():.2f} |"
+            )
+    w = pd.concat(wrongs) if wrongs else pd.DataFrame(columns=cols)
     atomic_write_text(out / "mismatch.csv", w[cols].to_csv(index=False, float_format="%.6g"))
-    lines = [
-        f"# Wrong answers on {backend} data: model mismatch",
-        "",
-        "Written by `python -m pushpose.studies.trace_study --part mismatch --out reports/trace` from "
-        "`reports/trace/sweeps.csv` (no new pushes). Figure 5 triangle. `bias` is the same sample's "
-        "s0 error on the noise-free engine trace (sigma = 0: model mismatch alone); `mismatch` is the "
-        "engine-minus-analytic RMS over the trace at the true start, over the assumed noise "
-        f"max(sigma, {SIGMA_FLOOR_DEG} deg).",
-        "",
-        "| sigma_deg | wrong | same edge | error (mm) | error / s0_std | bias (mm) | bias sign = error sign "
-        "| mismatch RMS (deg) | mismatch / sigma | mismatch chi2 | same chi2, right answers (median) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for sigma, g in w.groupby("sigma_deg"):
-        ng = near[near["sigma_deg"] == sigma]
-        right = m[(m["sigma_deg"] == sigma) & (m["trace_outcome"] == "success")]
-        same_sign = int((np.sign(ng["trace_s0_err"]) == np.sign(ng["bias_s0_err"])).sum())
-        lines.append(
-            f"| {sigma:g} | {len(g)} | {len(ng)} | {_span(ng['trace_s0_err'].abs(), 1e3)} "
-            f"| {_span(ng['err_over_std'])} | {_span(ng['bias_s0_err'].abs(), 1e3)} "
-            f"| {same_sign} of {len(ng)} | {_span(g['model_rms_deg'])} "
-            f"| {_span(g['mismatch_over_sigma'])} | {_span(g['mismatch_chi2'])} "
-            f"| {right['mismatch_chi2'].median():.2f} |"
-        )
     atomic_write_text(out / "mismatch.md", "\n".join(lines) + "\n")
     return w
 
@@ -1006,7 +1252,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--reps", type=int, default=None, help="noise draws per sample and sigma > 0 (default 3; frontier 4)"
     )
     p.add_argument("--samples", type=int, default=None, help="s0 samples per scenario (default: all)")
-    p.add_argument("--backend", action="append", dest="backends")
+    p.add_argument(
+        "--backend",
+        action="append",
+        dest="backends",
+        help="analytic, ENGINE or ENGINE@RECIPE (a scorecard recipe, e.g. mujoco@best); repeatable",
+    )
     p.add_argument(
         "--ideal-step",
         type=float,
@@ -1021,8 +1272,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="sweeps and durations; mu, contact.mu: support, finger friction unknown; frontier: long pushes",
     )
     args = p.parse_args(argv)
+    from pushpose.errors import BackendUnavailable, ScenarioError
+
+    for b in args.backends or ():
+        try:
+            if b != "analytic":
+                backend_spec(b)
+        except (ScenarioError, BackendUnavailable) as exc:
+            print(f"error: {exc}".splitlines()[0], file=sys.stderr)
+            return 2
     if args.part == "mismatch":
-        mismatch_report(args.out)
+        mismatch_report(args.out, *([args.backends] if args.backends else []))
         print((Path(args.out) / "mismatch.md").read_text())
         return 0
     if args.part == "frontier":
@@ -1049,8 +1309,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.out,
         reps=args.reps or 3,
         samples=args.samples,
-        backends=args.backends or ("analytic", "pymunk", "mujoco"),
+        backends=args.backends or DEFAULT_BACKENDS,
         cache=args.cache,
+        command=" ".join(
+            ["python -m pushpose.studies.trace_study", *(argv if argv is not None else sys.argv[1:])]
+        ),
     )
     print(res["summary"].to_string())
     print(res["duration"].to_string())
