@@ -24,6 +24,19 @@ orientation within 0.5 deg, up to the shape's symmetry), ``wrong`` (unique, not 
 pose), ``ambiguous`` (with ``true_found``: whether a candidate is the true pose), ``none``
 (nothing explains the readings), ``no_data`` (the push failed, or lost contact before the
 method's readings). Ratios are over ALL traces.
+
+Beside the strict 1 mm criterion, the likelihood-ratio view (trace and ideal; columns
+``M_truth_rejected``, ``M_truth_in_interval``, ``truth_ll``): whether the same 99 % test
+rejects the true start against the method's best, and whether the truth lies inside one
+of the method's candidates' 99 % likelihood-ratio intervals on the ideal observer's grid.
+The summaries print both (``ambiguous_true_found``, the target's, and
+``ambiguous_true_in_lr``) and split the strict misses of ambiguous answers into: truth
+inside a candidate's interval but > 1 mm from its point; truth not rejected yet outside
+every candidate's interval (a surviving optimum the method did not report: a search
+miss); truth rejected.
+
+Data: ``analytic``, an engine, or ``ENGINE@RECIPE`` (a scorecard recipe, e.g. ``mujoco@best``,
+with the engine's own noise draws so that recipes are compared on the same noise).
 """
 
 from __future__ import annotations
@@ -63,8 +76,10 @@ __all__ = [
     "IdealObserver",
     "Trace",
     "analytic_trace",
+    "backend_spec",
     "engine_trace",
     "is_right",
+    "lr_interval_contains",
     "noisy",
     "run_trace_study",
     "with_duration",
@@ -268,47 +283,73 @@ class IdealObserver:
         }
 
     def in_lr_interval(self, ll: np.ndarray, ll_best: float, s_true: float, s_cands: Sequence[float]) -> bool:
-        """Whether the start ``s_true`` (m), itself not rejected by the 99 % test, lies in
-        the likelihood-ratio interval of one of the candidates ``s_cands`` (m): the run of
-        grid starts on the candidate's piece around it that the same test does not reject
-        against ``ll_best`` (``ll`` (n,) this observer's grid log-likelihood of the same
-        readings), out to (excluding) the first rejected start on each side or the piece's
-        end. A symmetric shape's equivalent starts of ``s_true`` count too."""
-        keep = 2.0 * (ll_best - ll) <= lr_threshold()
-        n = len(self.s0)
+        """Whether the start ``s_true`` (m) lies in the likelihood-ratio interval of one of
+        the candidates ``s_cands`` (m) (:func:`lr_interval_contains`) for this observer's
+        grid log-likelihood ``ll`` (n,) of the readings, against the best ``ll_best``. A
+        symmetric shape's equivalent starts of ``s_true`` count too. The caller checks that
+        the truth itself is not rejected (the grid brackets it, it does not evaluate it)."""
         per = self.model.shape.perimeter
         sym = self.model.shape.symmetry_order()
-        truths = [(s_true + q * per / sym) % per for q in range(sym)]
-        for sc in s_cands:
-            c = int(np.argmin(np.abs((self.s0 - sc + per / 2) % per - per / 2)))
-            if not keep[c]:
-                continue
-            a = b = c
-            if self.wrap:
-                steps = 0
-                while keep[(a - 1) % n] and steps < n:
-                    a, steps = a - 1, steps + 1
-                while keep[(b + 1) % n] and steps < n:
-                    b, steps = b + 1, steps + 1
-                if steps >= n - 1:
-                    return True
-                lo = self.s0[(a - 1) % n] + ((a - 1) // n) * per
-                hi = self.s0[(b + 1) % n] + ((b + 1) // n) * per
-                for st in truths:
-                    for shift in (-per, 0.0, per):
-                        if lo < st + shift < hi:
-                            return True
-                continue
-            pid = self.piece[c]
-            while a > 0 and self.piece[a - 1] == pid and keep[a - 1]:
-                a -= 1
-            while b < n - 1 and self.piece[b + 1] == pid and keep[b + 1]:
-                b += 1
-            lo = self.s0[a - 1] if a > 0 and self.piece[a - 1] == pid else self.edge_bounds[pid][0]
-            hi = self.s0[b + 1] if b < n - 1 and self.piece[b + 1] == pid else self.edge_bounds[pid][1]
-            if any(lo < st < hi for st in truths):
+        return lr_interval_contains(
+            self.s0,
+            self.piece,
+            2.0 * (ll_best - ll) <= lr_threshold(),
+            [(s_true + q * per / sym) % per for q in range(sym)],
+            s_cands,
+            perimeter=per,
+            wrap=self.wrap,
+            edge_bounds=self.edge_bounds,
+        )
+
+
+def lr_interval_contains(
+    s0: np.ndarray,
+    piece: np.ndarray,
+    keep: np.ndarray,
+    truths: Sequence[float],
+    s_cands: Sequence[float],
+    *,
+    perimeter: float,
+    wrap: bool,
+    edge_bounds: Sequence[tuple[float, float]] = (),
+) -> bool:
+    """Whether one of the starts ``truths`` (m) lies in a candidate's likelihood-ratio
+    interval on a grid: ``s0`` (n,) m increasing, ``piece`` (n,) its pieces, ``keep`` (n,)
+    the grid starts the test does not reject. A candidate ``s_cands[i]`` (m) has the run of
+    kept starts around its nearest grid start (on its piece; around the closed boundary
+    with ``wrap``), and its interval reaches out to (excluding) the first rejected start on
+    each side, or the piece's end ``edge_bounds[piece]`` (lo, hi) m. A candidate whose
+    nearest grid start is rejected has no interval."""
+    n = len(s0)
+    per = perimeter
+    for sc in s_cands:
+        c = int(np.argmin(np.abs((s0 - sc + per / 2) % per - per / 2)))
+        if not keep[c]:
+            continue
+        a = b = c
+        if wrap:
+            steps = 0
+            while keep[(a - 1) % n] and steps < n:
+                a, steps = a - 1, steps + 1
+            while keep[(b + 1) % n] and steps < n:
+                b, steps = b + 1, steps + 1
+            if steps >= n - 1:
                 return True
-        return False
+            lo = s0[(a - 1) % n] + ((a - 1) // n) * per
+            hi = s0[(b + 1) % n] + ((b + 1) // n) * per
+            if any(lo < st + shift < hi for st in truths for shift in (-per, 0.0, per)):
+                return True
+            continue
+        pid = piece[c]
+        while a > 0 and piece[a - 1] == pid and keep[a - 1]:
+            a -= 1
+        while b < n - 1 and piece[b + 1] == pid and keep[b + 1]:
+            b += 1
+        lo = s0[a - 1] if a > 0 and piece[a - 1] == pid else edge_bounds[pid][0]
+        hi = s0[b + 1] if b < n - 1 and piece[b + 1] == pid else edge_bounds[pid][1]
+        if any(lo < st < hi for st in truths):
+            return True
+    return False
 
 
 def _outcome(status: str, poses: list, truth, symmetry: int) -> tuple[str, bool]:
@@ -970,7 +1011,7 @@ def run_mu_study(
     lines = [
         f"# {title}: joint (s0, {name}) trace sensing",
         "",
-        f"Written by `{cmd}` (wall time {time.perf_counter() - t0:.0f} s). {scen}, "
+        f"Written by `{cmd}` at commit `{_commit()}` (wall time {time.perf_counter() - t0:.0f} s). {scen}, "
         f"{len(values)} starts from its sweep, true {name} uniform in [{lo:g}, {hi:g}], {reps} noise draws.",
         f"Data: {', '.join(backends)} pushes (read up to the loss of contact).",
         f"Ideal observer: the exact likelihood on {name} every {step:g} x s0 every 0.2 mm, same tests.",
@@ -1109,7 +1150,8 @@ def run_frontier_study(
         "# Long pushes: the loss-of-contact frontier",
         "",
         "Written by `python -m pushpose.studies.trace_study --part frontier --out reports/trace` "
-        f"(wall time {time.perf_counter() - t0:.0f} s). Figure 5 triangle, analytic data, "
+        f"at commit `{_commit()}` (wall time {time.perf_counter() - t0:.0f} s). "
+        "Figure 5 triangle, analytic data, "
         f"sigma = {sigma:g} deg, every start of its sweep x {reps} noise draws "
         "(the duration study's rows and seeds).",
         "",
@@ -1160,6 +1202,13 @@ def run_frontier_study(
     return df
 
 
+def _commit() -> str:
+    """The checked-out commit of this code (:func:`pushpose.provenance.checkout_commit`)."""
+    from pushpose.provenance import checkout_commit
+
+    return checkout_commit()
+
+
 def _span(v: pd.Series, scale: float = 1.0) -> str:
     """'min to max' of ``v`` x ``scale`` (2 decimals), or '' when empty."""
     return f"{scale * v.min():.2f} to {scale * v.max():.2f}" if len(v) else ""
@@ -1182,8 +1231,9 @@ def mismatch_report(
     lines = [
         "# Wrong answers on engine data: model mismatch",
         "",
-        "Written by `python -m pushpose.studies.trace_study --part mismatch --out reports/trace` from "
-        "`reports/trace/sweeps.csv` (no new pushes). Figure 5 triangle. `bias` is the same sample's "
+        "Written by `python -m pushpose.studies.trace_study --part mismatch --out reports/trace` "
+        f"at commit `{_commit()}` from `reports/trace/sweeps.csv` (no new pushes). "
+        "Figure 5 triangle. `bias` is the same sample's "
         "s0 error on the noise-free engine trace (sigma = 0: model mismatch alone); `mismatch` is the "
         "engine-minus-analytic RMS over the trace at the true start, over the assumed noise "
         f"max(sigma, {SIGMA_FLOOR_DEG} deg). `mujoco@best` is MuJoCo at its best recipe with the same "
