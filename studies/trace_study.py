@@ -315,38 +315,46 @@ def lr_interval_contains(
 ) -> bool:
     """Whether one of the starts ``truths`` (m) lies in a candidate's likelihood-ratio
     interval on a grid: ``s0`` (n,) m increasing, ``piece`` (n,) its pieces, ``keep`` (n,)
-    the grid starts the test does not reject. A candidate ``s_cands[i]`` (m) has the run of
-    kept starts around its nearest grid start (on its piece; around the closed boundary
-    with ``wrap``), and its interval reaches out to (excluding) the first rejected start on
-    each side, or the piece's end ``edge_bounds[piece]`` (lo, hi) m. A candidate whose
-    nearest grid start is rejected has no interval."""
+    the grid starts the test does not reject. A candidate ``s_cands[i]`` (m; a survivor,
+    so not rejected itself) has the grid starts kept on each side of it (on its piece;
+    around the closed boundary with ``wrap``), and its interval reaches out to
+    (excluding) the first rejected start on each side, or the piece's end
+    ``edge_bounds[piece]`` (lo, hi) m. The interval is thus exact up to one grid spacing
+    on each side, also when it is narrower than the spacing (a candidate between two
+    rejected grid starts has the interval between them)."""
     n = len(s0)
     per = perimeter
     for sc in s_cands:
-        c = int(np.argmin(np.abs((s0 - sc + per / 2) % per - per / 2)))
-        if not keep[c]:
-            continue
-        a = b = c
         if wrap:
+            sc = sc % per
+            r = int(np.searchsorted(s0, sc))  # first grid start at or after sc (n: past the end)
+            lo_i, hi_i = r - 1, r  # unwrapped indices: walk outwards while kept
             steps = 0
-            while keep[(a - 1) % n] and steps < n:
-                a, steps = a - 1, steps + 1
-            while keep[(b + 1) % n] and steps < n:
-                b, steps = b + 1, steps + 1
-            if steps >= n - 1:
+            while keep[lo_i % n] and steps < n:
+                lo_i, steps = lo_i - 1, steps + 1
+            while keep[hi_i % n] and steps < n:
+                hi_i, steps = hi_i + 1, steps + 1
+            if steps >= n:
                 return True
-            lo = s0[(a - 1) % n] + ((a - 1) // n) * per
-            hi = s0[(b + 1) % n] + ((b + 1) // n) * per
+            lo = s0[lo_i % n] + (lo_i // n) * per
+            hi = s0[hi_i % n] + (hi_i // n) * per
             if any(lo < st + shift < hi for st in truths for shift in (-per, 0.0, per)):
                 return True
             continue
-        pid = piece[c]
-        while a > 0 and piece[a - 1] == pid and keep[a - 1]:
-            a -= 1
-        while b < n - 1 and piece[b + 1] == pid and keep[b + 1]:
-            b += 1
-        lo = s0[a - 1] if a > 0 and piece[a - 1] == pid else edge_bounds[pid][0]
-        hi = s0[b + 1] if b < n - 1 and piece[b + 1] == pid else edge_bounds[pid][1]
+        # the candidate's piece: the edge holding it
+        pid = next((k for k, (e0, e1) in enumerate(edge_bounds) if e0 <= sc <= e1), None)
+        if pid is None:
+            continue
+        on = np.flatnonzero(piece == pid)
+        xs = s0[on]
+        r = int(np.searchsorted(xs, sc))
+        lo_i, hi_i = r - 1, r
+        while lo_i >= 0 and keep[on[lo_i]]:
+            lo_i -= 1
+        while hi_i < len(on) and keep[on[hi_i]]:
+            hi_i += 1
+        lo = xs[lo_i] if lo_i >= 0 else edge_bounds[pid][0]
+        hi = xs[hi_i] if hi_i < len(on) else edge_bounds[pid][1]
         if any(lo < st < hi for st in truths):
             return True
     return False

@@ -64,14 +64,31 @@ def test_interval_stops_at_a_rejected_dip_and_at_the_piece():
     kw = {"perimeter": 1.0, "wrap": False, "edge_bounds": [(0.0, 1.0)]}
     assert not lr_interval_contains(s0, piece, keep, [0.61], [0.3], **kw)
     assert lr_interval_contains(s0, piece, keep, [0.61], [0.3, 0.6], **kw)
-    # a candidate whose grid start is rejected has no interval
-    assert not lr_interval_contains(s0, piece, keep, [0.45], [0.45], **kw)
+    # the interval ends at the first rejected grid start on each side of the candidate
+    i = int(np.flatnonzero(~keep & (s0 > 0.3))[0])
+    assert lr_interval_contains(s0, piece, keep, [s0[i] - 0.01 * SPACING], [0.3], **kw)
+    assert not lr_interval_contains(s0, piece, keep, [s0[i] + 0.01 * SPACING], [0.3], **kw)
     # two pieces, everything kept: the interval is the candidate's piece
     piece2 = (s0 > 0.5).astype(int)
     allk = np.ones(s0.size, dtype=bool)
     kw2 = {"perimeter": 1.0, "wrap": False, "edge_bounds": [(0.0, 0.5), (0.5, 1.0)]}
     assert lr_interval_contains(s0, piece2, allk, [0.49], [0.1], **kw2)
     assert not lr_interval_contains(s0, piece2, allk, [0.51], [0.1], **kw2)
+
+
+def test_interval_narrower_than_the_grid():
+    """A basin far narrower than the grid spacing (sigma = 0.1 deg gives s0_std of ~10 um
+    against the 0.1 mm grid): no grid start is kept, and the interval is the cell between
+    the two rejected grid starts around the candidate, not empty."""
+    s0 = np.arange(0.0, 1.0, SPACING) + SPACING / 2
+    piece = np.zeros(s0.size, dtype=int)
+    c = s0[4000] + 0.4 * SPACING
+    keep = 2 * (0.0 - _quadratic(s0, [c], [0.01 * SPACING])) <= lr_threshold()
+    assert not keep.any()
+    kw = {"perimeter": 1.0, "wrap": False, "edge_bounds": [(0.0, 1.0)]}
+    assert lr_interval_contains(s0, piece, keep, [c + 0.3 * SPACING], [c], **kw)
+    assert not lr_interval_contains(s0, piece, keep, [c + 2 * SPACING], [c], **kw)
+    assert not lr_interval_contains(s0, piece, keep, [c - 2 * SPACING], [c], **kw)
 
 
 def test_interval_wraps_round_a_closed_boundary():
