@@ -931,6 +931,7 @@ def run_mu_study(
     STEM_summary.md."""
     from pushpose.analytic.trace import param_tables, sense_trace_joint
 
+    commit = _commit()  # before any results file is written
     scen, key, rng_default, step, n_default, stem, title = FRICTION_STUDIES[name]
     step = ideal_step or step
     engines = [b for b in backends if b != "analytic"]
@@ -1019,7 +1020,7 @@ def run_mu_study(
     lines = [
         f"# {title}: joint (s0, {name}) trace sensing",
         "",
-        f"Written by `{cmd}` at commit `{_commit()}` (wall time {time.perf_counter() - t0:.0f} s). {scen}, "
+        f"Written by `{cmd}` at commit `{commit}` (wall time {time.perf_counter() - t0:.0f} s). {scen}, "
         f"{len(values)} starts from its sweep, true {name} uniform in [{lo:g}, {hi:g}], {reps} noise draws.",
         f"Data: {', '.join(backends)} pushes (read up to the loss of contact).",
         f"Ideal observer: the exact likelihood on {name} every {step:g} x s0 every 0.2 mm, same tests.",
@@ -1140,6 +1141,7 @@ def run_frontier_study(
     analytic data, sigma = 1 deg, every sweep start, ``reps`` noise draws: the rows of the
     duration study at these durations, same seeds), with the oracle of the global search
     (:func:`_truth_checks`). Writes frontier.csv and frontier.md."""
+    commit = _commit()  # before any results file is written
     out = Path(out_dir)
     output_folder(out)
     cache_p = Path(cache) if cache else out / "pushes"
@@ -1158,7 +1160,7 @@ def run_frontier_study(
         "# Long pushes: the loss-of-contact frontier",
         "",
         "Written by `python -m pushpose.studies.trace_study --part frontier --out reports/trace` "
-        f"at commit `{_commit()}` (wall time {time.perf_counter() - t0:.0f} s). "
+        f"at commit `{commit}` (wall time {time.perf_counter() - t0:.0f} s). "
         "Figure 5 triangle, analytic data, "
         f"sigma = {sigma:g} deg, every start of its sweep x {reps} noise draws "
         "(the duration study's rows and seeds).",
@@ -1211,7 +1213,8 @@ def run_frontier_study(
 
 
 def _commit() -> str:
-    """The checked-out commit of this code (:func:`pushpose.provenance.checkout_commit`)."""
+    """The checked-out commit of this code (:func:`pushpose.provenance.checkout_commit`);
+    taken when a part starts, since its own results files make the checkout dirty."""
     from pushpose.provenance import checkout_commit
 
     return checkout_commit()
@@ -1234,13 +1237,14 @@ def mismatch_report(
     max(sigma, SIGMA_FLOOR_DEG), and that mismatch as chi2 (readings x RMS^2 / sigma^2);
     per backend and sigma also every trace's wrong count and the median mismatch RMS.
     Writes mismatch.csv and mismatch.md."""
+    commit = _commit()  # before any results file is written
     out = Path(out_dir)
     df = pd.read_csv(out / "sweeps.csv")
     lines = [
         "# Wrong answers on engine data: model mismatch",
         "",
         "Written by `python -m pushpose.studies.trace_study --part mismatch --out reports/trace` "
-        f"at commit `{_commit()}` from `reports/trace/sweeps.csv` (no new pushes). "
+        f"at commit `{commit}` from `reports/trace/sweeps.csv` (no new pushes). "
         "Figure 5 triangle. `bias` is the same sample's "
         "s0 error on the noise-free engine trace (sigma = 0: model mismatch alone); `mismatch` is the "
         "engine-minus-analytic RMS over the trace at the true start, over the assumed noise "
