@@ -1,10 +1,12 @@
 """pymunk's ellipse is the polygon it collides: its facets limit the agreement on ellipses.
 
-Oracle: the analytic model of the true ellipse. On the disc-ellipse sweep's worst sample at
-defaults (sample 18: 0.403 deg with the 128-gon, reports/engines/best-recipes/defaults-
+Oracle: the analytic model of the true ellipse. On the disc-ellipse sweep's worst sample
+with the former default 128-gon (sample 18: 0.403 deg, reports/engines/best-recipes/defaults-
 metrics.csv) the best recipe's 1024-gon at dt = 0.1 ms gives 0.046 deg
 (pymunk-best-disc-ellipse-1024.csv there), while the time step or the support points alone
 leave the error (0.403 deg at N = 4096 and at dt = 0.1 ms with the 128-gon: README there).
+The default is now the 1024-gon: 0.046 deg there at the default dt
+(reports/engines/pymunk-ellipse/disc-ellipse-sides-fresh-pair.csv).
 """
 
 from __future__ import annotations
@@ -33,11 +35,17 @@ def _u_max(sample, ref, **settings) -> float:
 
 def test_more_ellipse_sides_bring_pymunk_to_the_true_ellipse(worst_sample):
     sample, ref = worst_sample
-    coarse = _u_max(sample, ref)  # the 128-gon
+    coarse = _u_max(sample, ref, ellipse_sides=128)  # the former default
     fine = _u_max(sample, ref, ellipse_sides=1024, dt=1e-4)
     assert coarse > 0.3  # the facets' error, well above the 0.1 deg of the best recipe
     assert fine < 0.08
     assert fine < coarse / 5
+
+
+def test_default_polygon_alone_brings_pymunk_to_the_true_ellipse(worst_sample):
+    sample, ref = worst_sample
+    default = _u_max(sample, ref)  # the 1024-gon at the default dt: measured 0.046 deg
+    assert default < 0.08  # the bound of the best recipe above
 
 
 def test_ellipse_sides_below_a_polygon_are_refused():

@@ -6,8 +6,10 @@ driven finger and the step loop), :mod:`.readout` (the contact from pymunk's arb
 :mod:`.checks` (failure detection) and :mod:`.backend` (:class:`PymunkSimulator`).
 
 The world is a pymunk space seen from above, gravity 0. The finger is a kinematic disc, the
-object a dynamic convex polygon (an ellipse becomes the inscribed 128-gon of
-:func:`pushpose.engines.support.engine_outline`) with the scenario's mass and the moment of
+object a dynamic convex polygon (an ellipse becomes the inscribed ``ellipse_sides``-gon of
+:func:`pushpose.engines.support.engine_outline`, 1024 sides by default; above 256 sides the
+finger's shape is re-added before every step, because Chipmunk caches a pair's closest
+vertices in 8 bits, see :data:`.model.CACHED_VERTEX_LIMIT`) with the scenario's mass and the moment of
 inertia ``m * gyration_sq`` of the *true* shape. A linear support pressure
 (``[plane.pressure]``, :mod:`pushpose.pressure`) is a linear density: the body's
 ``center_of_gravity`` is then its centre of mass (body frame, the area centroid staying the
@@ -100,12 +102,12 @@ arbiter, the normal force from its impulse / dt. ``u`` is the finger-frame angle
 contact point in the body frame. The contact is ``"vertex"`` when that point lies within
 :data:`~.readout.VERTEX_TOL_M` of a polygon vertex (Chipmunk reports the vertex itself
 there), else ``"edge"``. For an ellipse (``"smooth"``), u and s are read at the engine's
-poses from the true ellipse's point nearest the finger centre, since the 128-gon's facet
+poses from the true ellipse's point nearest the finger centre, since the polygon's facet
 normals would quantise u. It is ``"none"`` (NaN u and s, force 0) when there is no arbiter,
 or the arbiter has no impulse and the true gap exceeds :data:`~.readout.CONTACT_GAP_TOL`.
 Row 0 is the initial state (u = u0 exactly) with the mean normal force over the first output
 interval (the first steps' impulses also carry the start from rest). For an ellipse the
-object starts shifted by the (tiny) gap between its 128-gon and the finger, so they touch.
+object starts shifted by the (tiny) gap between its polygon and the finger, so they touch.
 Events (``edge_to_vertex``, ``vertex_to_edge``, ``contact_lost``, ``recontact``,
 ``at_rest``, ``segment``) are detected at every step.
 

@@ -6,14 +6,19 @@ from collections.abc import Mapping
 from typing import Any
 
 from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
-from pushpose.engines.support import ELLIPSE_SIDES
 from pushpose.scenario import Scenario
 from pushpose.simulator import Setting
 from pushpose.trajectory import Trajectory
 
 from .stepping import PushRun
 
-__all__ = ["PymunkSimulator"]
+__all__ = ["PYMUNK_ELLIPSE_SIDES", "PymunkSimulator"]
+
+#: Sides of pymunk's ellipse polygon by default. Disc-ellipse sweep, every sample, default
+#: dt and N: worst non-sensitive max |du| 0.403 / 0.196 / 0.095 / 0.046 / 0.025 deg at
+#: 128 / 256 / 512 / 1024 / 2048 sides, median CPU per push 0.20 / 0.21 / 0.23 / 0.27 /
+#: 0.30 s (reports/engines/pymunk-ellipse/disc-ellipse-sides-fresh-pair.csv).
+PYMUNK_ELLIPSE_SIDES = 1024
 
 
 class PymunkSimulator(EngineSimulator):
@@ -83,7 +88,7 @@ class PymunkSimulator(EngineSimulator):
         ),
         Setting(
             "ellipse_sides",
-            ELLIPSE_SIDES,
+            PYMUNK_ELLIPSE_SIDES,
             "",
             "sides of the inscribed polygon pymunk collides for an ellipse (u and s are read "
             "off the true ellipse; more sides: a finer facet normal)",
@@ -119,11 +124,13 @@ class PymunkSimulator(EngineSimulator):
         if scenario.finger.shape != "disc":
             return "the pymunk backend models disc fingers only"
         if scenario.object.shape == "ellipse" and scenario.contact.mu > 0:
-            # pymunk's own finger friction on the 128-gon: the held-out gate
-            # (.ci/gate/heldout-*-ellipse.toml) lost contact and exceeded its tolerances there
+            # pymunk's own finger friction is solved apart from the implicit support friction
+            # (first-order splitting); on an ellipse that error is too large at the default
+            # dt: held-out-12 sample 1, 1024-gon, max |du| 1.14 / 0.60 / 0.27 deg at dt 0.5 /
+            # 0.25 / 0.1 ms (reports/engines/pymunk-ellipse/README.md)
             return (
                 "the pymunk backend models finger friction (contact.mu > 0) on polygons only: "
-                "on its 128-gon ellipse it fails the held-out gate"
+                "on an ellipse its finger-friction splitting error exceeds the gate's 0.5 deg"
             )
         n = scenario.duration / scenario.output_dt
         if abs(n - round(n)) > 1e-9 * max(1.0, n):

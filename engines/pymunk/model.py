@@ -30,9 +30,17 @@ from pushpose.scenario import Scenario
 
 from .friction import ImplicitSupportFriction
 
-__all__ = ["PushSpace", "torque_bound"]
+__all__ = ["CACHED_VERTEX_LIMIT", "PushSpace", "torque_bound"]
 
 Array = NDArray[np.float64]
+
+#: Chipmunk's GJK warm-starts each shape pair from the previous step's closest features,
+#: cached as vertex indices of 8 bits each (``cpCollision.c``, ``GJK``: ``(*id>>24)&0xFF``
+#: ...). A polygon with more vertices than this is warm-started from a wrong vertex (its
+#: index modulo 256) and GJK can end on a degenerate answer (normal (0, 0), distance 0), a
+#: contact that pushes nothing; measured: reports/engines/pymunk-ellipse/README.md. Above it
+#: the finger's shape is removed and re-added before every step, so its pair starts cold.
+CACHED_VERTEX_LIMIT = 256
 
 
 def torque_bound(shape: ObjectShape) -> float:
@@ -135,6 +143,9 @@ class PushSpace:
         circle.elasticity = 0.0
         space.add(body, poly, fbody, circle)
         self.body, self.poly, self.fbody, self.circle = body, poly, fbody, circle
+        #: whether the finger's pair with the object is rebuilt before every step (a cold
+        #: GJK start; see CACHED_VERTEX_LIMIT)
+        self.fresh_pair = len(outline) > CACHED_VERTEX_LIMIT
 
         pts, wts = pressure_support(self.obj, self.pressure, int(settings["support_points"]))
         self.n_support = len(pts)

@@ -57,7 +57,7 @@ def smooth_contact(
 ) -> tuple[float, float]:
     """(u deg, s m) of the true ellipse's point nearest the finger centre at these poses.
 
-    The engine's 128-gon has facet normals, which would quantise u by up to half a
+    The engine's polygon has facet normals, which would quantise u by up to half a
     facet's turn; the poses are the engine's, only the readout uses the true shape.
     """
     c, s = math.cos(ang), math.sin(ang)

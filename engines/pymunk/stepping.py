@@ -119,6 +119,7 @@ class PushRun(PushSpace):
         lx = ly = 0.0
         mode = mode_last
 
+        fresh_pair, circle = self.fresh_pair, self.circle
         path = self.P.tolist()  # the prescribed finger path as Python floats, (n_steps + 2) x 2
         fx, fy = fbody.position
         for k in range(1, self.n_steps + 1):
@@ -128,6 +129,9 @@ class PushRun(PushSpace):
             px_, py_ = path[k]
             fbody.velocity = ((px_ - fx) / dt, (py_ - fy) / dt)
             self.geometry = None
+            if fresh_pair:  # a cold GJK start for a polygon beyond Chipmunk's cached indices
+                space.remove(circle)
+                space.add(circle)
             space.step(dt)
             t = k * dt
 
