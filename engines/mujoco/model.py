@@ -188,6 +188,7 @@ def build_spec(
         d = points - com
         i_full = float(mass * (weights * ((d * d).sum(1) + 0.4 * SUPPORT_RADIUS**2)).sum())
         kappa = 1.0 if i_full < i_total else 0.5 * i_total / i_full
+        kappa = min(kappa, float(setting_value(settings, "foot_mass_fraction")))
         i_feet = 0.0
         for i, (p, w) in enumerate(zip(points, weights, strict=True)):
             mi = mass * w * kappa if kappa < 1.0 else mass * w

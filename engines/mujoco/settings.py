@@ -73,6 +73,15 @@ SETTINGS: tuple[Setting, ...] = (
         "friction cone ('pyramidal' is anisotropic)",
         choices=("elliptic", "pyramidal"),
     ),
+    Setting(
+        "foot_mass_fraction",
+        1.0,
+        "",
+        "feet: the largest fraction of its share m w_i of the mass a foot carries; the rest "
+        "goes to the object body and the foot's load is made up by a constant force down its "
+        "slide (smaller: a sliding foot that MuJoCo launches falls back sooner)",
+        minimum=1e-6,
+    ),
     Setting("impratio", 30.0, "", "ratio of frictional to normal constraint impedance", minimum=1.0),
     Setting(
         "support_solref",
