@@ -28,8 +28,14 @@ class MujocoSimulator(EngineSimulator):
     #: ``pushpose scorecard`` recipes: (name, role, settings, doc).
     scorecard_recipes = (
         ("default", "default", {}, "feet, N = 256"),
-        # measured: reports/engines/best-recipes/ (worst max |du| per sweep, CPU per push)
-        ("best", "best", {"support_points": 1024, "dt": 5e-4}, "feet, N = 1024, dt = 0.5 ms"),
+        # measured: reports/engines/mujoco-foot-hop/ (worst max |du| per sweep, CPU per push;
+        # light feet stop the tripod's hops: 0.196 -> 0.008 deg)
+        (
+            "best",
+            "best",
+            {"support_points": 1024, "dt": 5e-4, "foot_mass_fraction": 0.01},
+            "feet of 1 % mass, N = 1024, dt = 0.5 ms",
+        ),
         ("naive", "naive", {"support": "spheres"}, "spheres rigid on the object"),
     )
 
