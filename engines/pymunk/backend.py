@@ -130,7 +130,7 @@ class PymunkSimulator(EngineSimulator):
             # 0.25 / 0.1 ms (reports/engines/pymunk-ellipse/README.md)
             return (
                 "the pymunk backend models finger friction (contact.mu > 0) on polygons only: "
-                "on an ellipse its finger-friction splitting error exceeds the gate's 0.5 deg"
+                "on an ellipse its finger-friction splitting error exceeds the held-out gate's 0.5 deg"
             )
         n = scenario.duration / scenario.output_dt
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
