@@ -20,14 +20,19 @@ def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = No
     full settings ``st``, over the push's first ``steps`` steps (all of the push's by
     default, and at most those: the overhead's two sides then time the same steps), the
     finger's body velocity set to reach its path as in a push. The object's velocity
-    callback, which solves the support friction, is part of that model's step."""
+    callback, which solves the support friction, is part of that model's step, and so is
+    re-adding the finger's shape where the push does (an ellipse polygon beyond Chipmunk's
+    cached vertices, :data:`.model.CACHED_VERTEX_LIMIT`): its cold collision is engine work."""
     run = PushRun(sc, st)
     space, dt = run.space, run.dt
     steps = run.n_steps if steps is None else min(steps, run.n_steps)
-    fb = run.fbody
+    fb, circle, fresh = run.fbody, run.circle, run.fresh_pair
     start = time.process_time()
     for k in range(1, steps + 1):
         run.k = k
         fb.velocity = tuple((run.P[k] - np.asarray(fb.position)) / dt)
+        if fresh:
+            space.remove(circle)
+            space.add(circle)
         space.step(dt)
     return (time.process_time() - start) / steps
