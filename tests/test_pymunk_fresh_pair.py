@@ -96,9 +96,3 @@ def test_without_cold_starts_the_cached_vertices_break_the_contact(monkeypatch, 
     assert degenerate.any()  # normal (0, 0): what made the object stop under the finger
     assert np.max(np.abs(depth[:, 0] - depth[:, 1])) > 1e-4
     assert failure is not None and "passed through" in failure
-
-
-def test_finger_friction_on_an_ellipse_is_still_refused():
-    sc = load_scenario(ROOT / ".ci" / "gate" / "heldout-12-ellipse.toml")
-    reason = make_backend("pymunk").unsupported(sc)
-    assert reason is not None and "polygons only" in reason

@@ -12,13 +12,20 @@ from pushpose.trajectory import Trajectory
 
 from .stepping import PushRun
 
-__all__ = ["PYMUNK_ELLIPSE_SIDES", "PymunkSimulator"]
+__all__ = ["FINGER_FRICTION_ELLIPSE_DT", "PYMUNK_ELLIPSE_SIDES", "PymunkSimulator"]
 
 #: Sides of pymunk's ellipse polygon by default. Disc-ellipse sweep, every sample, default
 #: dt and N: worst non-sensitive max |du| 0.403 / 0.196 / 0.095 / 0.046 / 0.025 deg at
 #: 128 / 256 / 512 / 1024 / 2048 sides, median CPU per push 0.20 / 0.21 / 0.23 / 0.27 /
 #: 0.30 s (reports/engines/pymunk-ellipse/disc-ellipse-sides-fresh-pair.csv).
 PYMUNK_ELLIPSE_SIDES = 1024
+
+#: The largest dt (s) at which the backend models finger friction on an ellipse. pymunk's
+#: finger friction is split from the implicit support-friction solve, an error first order
+#: in dt; on the 1024-gon the worst max |du| is 1.14 / 0.60 / 0.27 deg at dt 0.5 / 0.25 /
+#: 0.1 ms on the held-out ellipses, and 0.59 / 0.11 deg at 0.5 / 0.1 ms on the disc-ellipse
+#: sweep with mu_c = 0.213 (reports/engines/pymunk-ellipse/README.md).
+FINGER_FRICTION_ELLIPSE_DT = 1e-4
 
 
 class PymunkSimulator(EngineSimulator):
@@ -124,14 +131,13 @@ class PymunkSimulator(EngineSimulator):
         if scenario.finger.shape != "disc":
             return "the pymunk backend models disc fingers only"
         if scenario.object.shape == "ellipse" and scenario.contact.mu > 0:
-            # pymunk's own finger friction is solved apart from the implicit support friction
-            # (first-order splitting); on an ellipse that error is too large at the default
-            # dt: held-out-12 sample 1, 1024-gon, max |du| 1.14 / 0.60 / 0.27 deg at dt 0.5 /
-            # 0.25 / 0.1 ms (reports/engines/pymunk-ellipse/README.md)
-            return (
-                "the pymunk backend models finger friction (contact.mu > 0) on polygons only: "
-                "on an ellipse its finger-friction splitting error exceeds the held-out gate's 0.5 deg"
-            )
+            dt = float(self.settings_for(scenario)["dt"])
+            if dt > FINGER_FRICTION_ELLIPSE_DT * (1 + 1e-9):
+                return (
+                    "the pymunk backend models finger friction (contact.mu > 0) on an ellipse only at "
+                    f"dt <= {FINGER_FRICTION_ELLIPSE_DT:g} s (dt = {dt:g} s): its finger-friction "
+                    "splitting error exceeds the held-out gate's 0.5 deg at the default dt"
+                )
         n = scenario.duration / scenario.output_dt
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             return "the pymunk backend needs a push duration that is a whole number of output.dt"
