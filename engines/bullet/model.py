@@ -37,10 +37,10 @@ from pushpose.geometry import DiscFinger, ObjectShape
 from pushpose.pressure import SupportPressure
 
 from ._pybullet import pb
-from .settings import BODY_Z, MAX_LINKS, SUPPORT_RADIUS, TINY_MASS, WALL_HALF
+from .settings import BODY_Z, MAX_BODIES, MAX_LINKS, SUPPORT_RADIUS, TINY_MASS, WALL_HALF
 from .support import bullet_support
 
-__all__ = ["BulletModel", "build_world"]
+__all__ = ["BulletModel", "FeetBody", "build_world", "feet_per_body"]
 
 Array = NDArray[np.float64]
 _Q = [0.0, 0.0, 0.0, 1.0]
@@ -49,13 +49,25 @@ _WALLS, _FINGER, _FEET, _FLOOR = 1, 2, 4, 8
 
 
 @dataclass
+class FeetBody:
+    """One multibody of feet: its id, its foot links (K,), motor-held slide joints and the
+    constant downward forces on its feet (K,), N. Its links 0, 1, 2 are planar joints."""
+
+    body: int
+    feet: list[int]
+    holds: list[int]
+    loads: Array
+
+
+@dataclass
 class BulletModel:
     """A built push world: the client id and where its parts are.
 
     ``body`` is the object multibody; with feet its links 0, 1, 2 are the planar joints
     (x, y, theta), ``obj_link`` (2) carries the walls; with ``"box"`` the object is the
-    base (``obj_link`` -1). ``feet`` (N,) are the sphere links, ``loads`` (N,) the constant
-    downward forces on them (N), ``holds`` the motor-held x and y slide joints.
+    base (``obj_link`` -1). ``bodies`` are the multibodies carrying the feet, the first the
+    object's own; the others' planar joints follow the object's by the ``gears``
+    constraints (a multibody holds at most :func:`feet_per_body` feet).
     ``points`` (N, 2) body frame (m) and ``weights`` (N,) are the support points.
     """
 
@@ -67,9 +79,8 @@ class BulletModel:
     floor: int
     points: Array
     weights: Array
-    feet: list[int] = field(default_factory=list)
-    loads: Array = field(default_factory=lambda: np.zeros(0))
-    holds: list[int] = field(default_factory=list)
+    bodies: list[FeetBody] = field(default_factory=list)
+    gears: list[int] = field(default_factory=list)
 
     @property
     def n_support(self) -> int:
@@ -141,6 +152,7 @@ def build_world(
             solverResidualThreshold=float(settings["residual_threshold"]),
             enableConeFriction=int(bool(settings["cone"]) and support != "box"),
             deterministicOverlappingPairs=1,
+            contactBreakingThreshold=float(settings["contact_breaking"]),
             physicsClientId=cid,
         )
         floor = pb.createMultiBody(
@@ -185,18 +197,26 @@ def _box(cid, shape, settings, mass, plane_mu, pressure, floor) -> BulletModel:
     return BulletModel(cid, "box", body, -1, -1, floor, pts, np.ones(1))
 
 
+def feet_per_body(support: str) -> int:
+    """Most feet one multibody carries: its 3 planar links plus 3 ("feet") or 1 link per foot
+    within :data:`~.settings.MAX_LINKS`."""
+    return (MAX_LINKS - 3) // (3 if support == "feet" else 1)
+
+
 def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> BulletModel:
     points, weights = bullet_support(
         shape, pressure, int(settings["support_points"]), str(settings["quadrature"])
     )
     n = len(weights)
-    per_foot = 3 if support == "feet" else 1
-    if 3 + per_foot * n > MAX_LINKS:
+    cap = feet_per_body(support)
+    n_bodies = -(-n // cap)
+    if n_bodies > MAX_BODIES:
         raise BackendError(
-            f"{n} support points need {3 + per_foot * n} links, more than Bullet's multibody "
-            f"builds ({MAX_LINKS}); lower support_points",
+            f"{n} support points need {n_bodies} multibodies of at most {cap} feet, more than "
+            f"{MAX_BODIES}; lower support_points",
             kind="numerical",
         )
+    groups = np.array_split(np.arange(n), n_bodies)
     com = np.zeros(2) if pressure is None else np.asarray(pressure.com, dtype=float)
     gyr = shape.gyration_sq if pressure is None else pressure.gyration_sq
     if support == "feet":
@@ -208,13 +228,57 @@ def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> 
     walls = _walls_shape(cid, shape, WALL_HALF, int(settings["ellipse_sides"]))
     sphere = pb.createCollisionShape(pb.GEOM_SPHERE, radius=SUPPORT_RADIUS, physicsClientId=cid)
     m_feet = mf + chain
-    m_obj = mass - 2 * TINY_MASS - float(m_feet.sum())
+    m_chains = 2 * n_bodies * TINY_MASS  # every body's x and y links
+    m_obj = mass - m_chains - float(m_feet.sum())
     c_obj = (mass * com - m_feet @ points) / m_obj  # the object link's centre of mass
     d = points - com
     izz = mass * gyr - float(m_feet @ (d * d).sum(1)) - m_obj * float((c_obj - com) @ (c_obj - com))
     if m_obj <= 0 or izz <= 0:
         raise BackendError("the feet carry more mass or inertia than the object", kind="numerical")
-    masses = [TINY_MASS, TINY_MASS, m_obj]
+    # each body's hinge link carries the object's rest in proportion to its feet: a light
+    # hinge between feet and gear would leave the solver a chain of light links
+    parts = []
+    for k, idx in enumerate(groups):
+        share = len(idx) / n
+        parts.append(
+            _feet_body(
+                cid,
+                settings,
+                support,
+                points[idx],
+                mf[idx],
+                plane_mu,
+                walls if k == 0 else -1,
+                sphere,
+                m_obj * share,
+                c_obj,
+                izz * share,
+            )
+        )
+    body = parts[0][0]
+    gears = []
+    for other, _, _ in parts[1:]:
+        for j in range(3):  # the other bodies' planar joints follow the object's
+            c = pb.createConstraint(
+                body, j, other, j, pb.JOINT_GEAR, [0, 0, 1], [0, 0, 0], [0, 0, 0], physicsClientId=cid
+            )
+            pb.changeConstraint(
+                c, gearRatio=-1.0, maxForce=1e12, erp=float(settings["gear_erp"]), physicsClientId=cid
+            )
+            gears.append(c)
+    loads = (mass * weights - mf) * g if support == "feet" else np.zeros(n)
+    bodies = [
+        FeetBody(b, feet, holds, loads[idx]) for (b, feet, holds), idx in zip(parts, groups, strict=True)
+    ]
+    return BulletModel(cid, support, body, 2, -1, floor, points, weights, bodies=bodies, gears=gears)
+
+
+def _feet_body(cid, settings, support, points, mf, plane_mu, walls, sphere, m_hinge, c_hinge, izz):
+    """One fixed-base multibody: x, y slides and a z hinge (link 2: mass ``m_hinge`` kg at
+    ``c_hinge`` (2,) m, inertia ``izz`` kg m^2, the walls' shape ``walls`` or none), then the
+    feet at ``points`` (K, 2) m of masses ``mf`` (K,) kg. Returns (body, foot links, held
+    slide joints)."""
+    masses = [TINY_MASS, TINY_MASS, float(m_hinge)]
     cols = [-1, -1, walls]
     pos = [(0, 0, 0), (0, 0, 0), (0, 0, BODY_Z)]
     parents = [0, 1, 2]
@@ -241,21 +305,23 @@ def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> 
             types.append(pb.JOINT_PRISMATIC)
             axes.append([0, 0, 1])
             feet.append(first)
-    # the base shares the walls' shape (so its margin can be set) and collides with nothing
-    inertial = {2: (c_obj[0], c_obj[1], 0.0)}
+    # the object's base shares the walls' shape (so its margin can be set) and collides with nothing
+    inertial = {2: (c_hinge[0], c_hinge[1], 0.0)}
     body = _multibody(cid, masses, cols, pos, parents, types, axes, base_col=walls, inertial=inertial)
     if pb.getNumJoints(body, physicsClientId=cid) != len(masses):
         raise BackendError("Bullet built fewer joints than the model has links", kind="numerical")
     pb.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=cid)
-    _dyn(cid, body, -1, collisionMargin=float(settings["collision_margin"]))
+    if walls >= 0:
+        _dyn(cid, body, -1, collisionMargin=float(settings["collision_margin"]))
     for j in range(len(masses)):
         _dyn(cid, body, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0)
         _dyn(cid, body, j, activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING)
         pb.setJointMotorControl2(body, j, pb.VELOCITY_CONTROL, force=0.0, physicsClientId=cid)
         pb.setCollisionFilterGroupMask(body, j, 0, 0, physicsClientId=cid)
     _dyn(cid, body, 2, localInertiaDiagonal=[0.5 * izz, 0.5 * izz, izz])
-    _dyn(cid, body, 2, lateralFriction=1.0)
-    pb.setCollisionFilterGroupMask(body, 2, _WALLS, _FINGER, physicsClientId=cid)
+    if walls >= 0:
+        _dyn(cid, body, 2, lateralFriction=1.0)
+        pb.setCollisionFilterGroupMask(body, 2, _WALLS, _FINGER, physicsClientId=cid)
     for link in feet:
         _dyn(cid, body, link, lateralFriction=float(plane_mu))
         _dyn(cid, body, link, localInertiaDiagonal=[1e-12] * 3)
@@ -271,8 +337,7 @@ def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> 
             velocityGains=[1.0] * len(holds),
             physicsClientId=cid,
         )
-    loads = (mass * weights - mf) * g if support == "feet" else np.zeros(n)
-    return BulletModel(cid, support, body, 2, -1, floor, points, weights, feet, loads, holds)
+    return body, feet, holds
 
 
 def _finger(cid: int, finger: DiscFinger, fm: float, contact_mu: float, support: str) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, VERTEX_TOLERANCE
 from pushpose.simulator import Setting
 
-__all__ = ["BODY_Z", "MAX_LINKS", "SETTINGS", "SUPPORT_RADIUS", "TINY_MASS", "WALL_HALF"]
+__all__ = ["BODY_Z", "MAX_BODIES", "MAX_LINKS", "SETTINGS", "SUPPORT_RADIUS", "TINY_MASS", "WALL_HALF"]
 
 #: Height (m) of the object's frame above the floor; the walls extend WALL_HALF about it
 #: and the finger sphere is centred at it. Heights do not enter the planar dynamics.
@@ -15,8 +15,12 @@ WALL_HALF = 0.005
 SUPPORT_RADIUS = 1e-3
 #: Mass of the massless-in-principle links of the joint chains (x and y slides), kg.
 TINY_MASS = 1e-6
-#: ``createMultiBody`` quietly builds fewer joints above this many links.
+#: ``createMultiBody`` quietly builds fewer joints above this many links, and pybullet's
+#: joint-state calls fail on a multibody of more degrees of freedom (even one from a URDF,
+#: ``reports/engines/bullet-feet-groups/urdf_build.txt``): so more feet go on more bodies.
 MAX_LINKS = 128
+#: Most multibodies of feet one object may have (a bound on the build, not on accuracy).
+MAX_BODIES = 64
 
 SETTINGS: tuple[Setting, ...] = (
     Setting("dt", 1e-3, "s", "time step (shortened so output times fall on steps)", minimum=1e-6),
@@ -32,11 +36,13 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         "support_points",
-        36,
+        63,
         "",
         "requested number of support points (at most this many: 7 k^2 per fan triangle of a "
         "polygon with 'radon', 3 k^2 with 'gauss', at least one sub-triangle each; the "
-        "actual N is in meta['support_points']; at most 41 with 'feet')",
+        "actual N is in meta['support_points']; above 41 with 'feet' (125 with 'feet_z') "
+        "the feet go on several multibodies whose planar joints follow the object's by gear "
+        "constraints)",
         minimum=1,
     ),
     Setting(
@@ -73,9 +79,17 @@ SETTINGS: tuple[Setting, ...] = (
     Setting("iterations", 50, "", "Bullet's solver iterations per step (numSolverIterations)", minimum=1),
     Setting(
         "residual_threshold",
-        1e-7,
+        1e-11,
         "",
         "Bullet's solverResidualThreshold: the solver stops iterating when the residual falls below it",
+        minimum=0.0,
+    ),
+    Setting(
+        "gear_erp",
+        0.2,
+        "",
+        "error reduction parameter of the gear constraints tying further multibodies of feet "
+        "to the object's planar joints (the share of their position drift fed back per step)",
         minimum=0.0,
     ),
     Setting("finger_mass", 1e5, "kg", "mass of the velocity-driven finger links", minimum=1e-6),
@@ -101,6 +115,14 @@ SETTINGS: tuple[Setting, ...] = (
         "s",
         "time the feet settle under their loads before the push (object and finger held still)",
         minimum=0.0,
+    ),
+    Setting(
+        "contact_breaking",
+        0.02,
+        "m",
+        "Bullet's contactBreakingThreshold: a contact point stays in its manifold, with the "
+        "normal it was made with, until it drifts this far",
+        minimum=1e-9,
     ),
     MAX_PENETRATION,
     Setting(

@@ -71,8 +71,9 @@ class PushRun:
             )
             pb.resetBaseVelocity(bm.body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=bm.cid)
             return
-        for j in range(3):
-            pb.resetJointState(bm.body, j, pose[j], 0.0, physicsClientId=bm.cid)
+        for part in bm.bodies:
+            for j in range(3):
+                pb.resetJointState(part.body, j, pose[j], 0.0, physicsClientId=bm.cid)
 
     def _drive(self, bm: BulletModel, p: np.ndarray, v: np.ndarray) -> None:
         """Finger at ``p`` (m) with velocity ``v`` (m/s) for the coming step; feet loads."""
@@ -86,10 +87,11 @@ class PushRun:
             forces=[1e12, 1e12],
             physicsClientId=bm.cid,
         )
-        if bm.feet and np.any(bm.loads > 0):
-            pb.setJointMotorControlArray(
-                bm.body, bm.feet, pb.TORQUE_CONTROL, forces=list(-bm.loads), physicsClientId=bm.cid
-            )
+        for part in bm.bodies:
+            if part.feet and np.any(part.loads > 0):
+                pb.setJointMotorControlArray(
+                    part.body, part.feet, pb.TORQUE_CONTROL, forces=list(-part.loads), physicsClientId=bm.cid
+                )
 
     def _settle(self, bm: BulletModel, pose: tuple[float, float, float], dt: float) -> None:
         zero = np.zeros(2)
@@ -98,11 +100,12 @@ class PushRun:
             self._drive(bm, zero, zero)
             pb.stepSimulation(physicsClientId=bm.cid)
         self._set_object(bm, pose)
-        for link in bm.feet:  # keep the settled heights, at rest
-            q = pb.getJointState(bm.body, link, physicsClientId=bm.cid)[0]
-            pb.resetJointState(bm.body, link, q, 0.0, physicsClientId=bm.cid)
-        for link in bm.holds:
-            pb.resetJointState(bm.body, link, 0.0, 0.0, physicsClientId=bm.cid)
+        for part in bm.bodies:
+            for link in part.feet:  # keep the settled heights, at rest
+                q = pb.getJointState(part.body, link, physicsClientId=bm.cid)[0]
+                pb.resetJointState(part.body, link, q, 0.0, physicsClientId=bm.cid)
+            for link in part.holds:
+                pb.resetJointState(part.body, link, 0.0, 0.0, physicsClientId=bm.cid)
 
     # -- the run ------------------------------------------------------------------------
 
@@ -204,6 +207,7 @@ class PushRun:
                 "tracking_error_max_m": float(track_max),
                 "support_points": int(bm.n_support) if bm.support != "box" else 0,
                 "support": bm.support,
+                "feet_bodies": len(bm.bodies),
                 "support_pressure": self.pressure.kind,
                 "steps": int(steps),
                 "dt_min_s": float(h_min),

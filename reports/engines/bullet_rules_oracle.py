@@ -8,7 +8,7 @@ from :func:`pushpose.studies.compare.sensitivity`) of a bundled sweep (uniform-p
 sweeps only: a points pressure must be centred on the body origin).
 
 Run: .venv/bin/python reports/engines/bullet_rules_oracle.py SCENARIO.toml EVERY RULE [RULE ...]
-RULE: gauss36, radon36 (the backend's rules at support_points 36), polar3x12, or a
+RULE: gauss36, radonN (the backend's rules at support_points 36 and N), polar3x12, or a
 midpoint split of each fan triangle from vertex 0 into 4 with a rule per sub-triangle
 (3 corners, centre): d6x3+r7 (43 points), d6x3+d4 (42), d6x3+g3 (39), r7x4 (28),
 d6,d6,r7,r7 (38), ...; d6: Dunavant degree 6 (12 points), d4: Dunavant degree 4 (6),
@@ -188,8 +188,9 @@ def rule_by_name(name):
 
     if name == "gauss36":
         return lambda o, p: bullet_support(o, p, 36, "gauss")
-    if name == "radon36":
-        return lambda o, p: bullet_support(o, p, 36, "radon")
+    if name.startswith("radon"):  # radonN: the backend's rule at support_points N
+        n_req = int(name[5:])
+        return lambda o, p: bullet_support(o, p, n_req, "radon")
     if name == "polar3x12":
         return lambda o, p: polar(o, 3, 12)
     parts = {"d6": d6_bary(), "d4": D4, "r7": R7, "g3": G3, "c1": C1}
