@@ -101,7 +101,7 @@ def test_bullet_on_its_feet_is_the_analytic_model_on_the_same_points():
     # quadrature's share on those samples is 0.1-0.6 deg
     sc = _fig5(0.05)
     obj = TRI
-    pts, w = bullet_support(obj, None, 36)
+    pts, w = bullet_support(obj, None, _settings()["support_points"])
     spec = PressureSpec(kind="points", points=tuple(map(tuple, pts)), weights=tuple(w))
     same = dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, pressure=spec))
     traj = BulletSimulator().run(sc)
@@ -122,12 +122,12 @@ def _coulomb(pts, w, twist, th):
     return np.array([*(f.sum(0) / M), torque / (M * TRI.gyration_sq)])
 
 
-def _friction_acceleration(support: str, twist: np.ndarray, steps: int = 5):
+def _friction_acceleration(support: str, twist: np.ndarray, steps: int = 5, **over):
     """(Bullet's mean acceleration over ``steps`` steps from the body-frame ``twist``
     (vx, vy, omega) with the finger far away, Coulomb's for the same points averaged over
     the steps, each step at its mean twist and heading), each (ax, ay, alpha) in m/s^2
     and rad/s^2."""
-    st = _settings(support=support)
+    st = _settings(support=support, **over)
     bm = build_world(
         TRI, st, mass=M, plane_mu=MU, g=G, finger=DiscFinger(radius=0.01), contact_mu=0.0, pressure=None
     )
@@ -135,8 +135,9 @@ def _friction_acceleration(support: str, twist: np.ndarray, steps: int = 5):
         run = PushRun.__new__(PushRun)
         run.settings = st
         run._settle(bm, (0.0, 0.0, 0.0), st["dt"])
-        for j in range(3):
-            pb.resetJointState(bm.body, j, 0.0, float(twist[j]), physicsClientId=bm.cid)
+        for part in bm.bodies:  # every multibody of feet moves with the object
+            for j in range(3):
+                pb.resetJointState(part.body, j, 0.0, float(twist[j]), physicsClientId=bm.cid)
         far = np.array([1.0, 0.0])
         states = [(np.array(twist, dtype=float), 0.0)]
         for _ in range(steps):
@@ -155,12 +156,14 @@ def _friction_acceleration(support: str, twist: np.ndarray, steps: int = 5):
     return a, expected
 
 
+@pytest.mark.parametrize("n", [36, 63])
 @pytest.mark.parametrize("twist", [(0.1, 0.0, 0.0), (0.0, 0.0, 3.0), (0.1, 0.0, 3.0), (0.05, 0.08, -2.0)])
-def test_feet_friction_is_coulomb_of_their_points(twist):
+def test_feet_friction_is_coulomb_of_their_points(twist, n):
     # within 1 % of the wrench's size (the expected side is Coulomb's at each step's mean
     # twist and heading, averaged over the 5 steps: a second-order estimate of what the
-    # engine integrates, whose error grows as a foot nears the centre of rotation)
-    a, expected = _friction_acceleration("feet", np.array(twist))
+    # engine integrates, whose error grows as a foot nears the centre of rotation);
+    # 36 asks for 28 feet on one multibody, 63 (the default) for 63 on two tied by gears
+    a, expected = _friction_acceleration("feet", np.array(twist), support_points=n)
     scale = np.abs(expected).max()
     assert np.abs(a - expected).max() < 0.01 * scale
 
@@ -205,9 +208,54 @@ def test_pushes_are_isolated_and_repeatable():
     assert not any(pb.isConnected(c) for c in range(16))
 
 
+def test_feet_beyond_one_multibody_build_every_joint_and_carry_their_weight():
+    # 200 asks for 175 Radon feet: five multibodies of 35 (at most 41 fit one), each with
+    # all its joints; at rest each foot presses the floor with its own share m w_i g
+    # (measured to 1e-14 relative: the load is exact in statics), and sliding with a twist
+    # the further bodies' planar joints follow the object's (gear drift measured 7e-8 m or
+    # rad over 20 steps, against 1.6 mm and 0.05 rad of motion)
+    st = _settings(support_points=200, foot_mass=1e-4)
+    bm = build_world(
+        TRI, st, mass=M, plane_mu=MU, g=G, finger=DiscFinger(radius=0.01), contact_mu=0.0, pressure=None
+    )
+    try:
+        assert [len(p.feet) for p in bm.bodies] == [35] * 5 and bm.n_support == 175
+        for part in bm.bodies:
+            assert pb.getNumJoints(part.body, physicsClientId=bm.cid) == 3 + 3 * len(part.feet)
+            assert pb.getJointInfo(part.body, part.feet[-1], physicsClientId=bm.cid)[2] == pb.JOINT_PRISMATIC
+        run = PushRun.__new__(PushRun)
+        run.settings = st
+        run._settle(bm, (0.0, 0.0, 0.0), st["dt"])
+        far = np.array([1.0, 0.0])
+        run._drive(bm, far, np.zeros(2))
+        pb.stepSimulation(physicsClientId=bm.cid)
+        press = [
+            sum(c[9] for c in pb.getContactPoints(part.body, bm.floor, link, -1, physicsClientId=bm.cid))
+            for part in bm.bodies
+            for link in part.feet
+        ]
+        np.testing.assert_allclose(press, M * G * bm.weights, rtol=1e-9)
+        for part in bm.bodies:
+            for j, v in enumerate((0.1, 0.0, 3.0)):
+                pb.resetJointState(part.body, j, 0.0, v, physicsClientId=bm.cid)
+        drift = 0.0
+        for _ in range(20):
+            run._drive(bm, far, np.zeros(2))
+            pb.stepSimulation(physicsClientId=bm.cid)
+            q0 = np.array([s[0] for s in pb.getJointStates(bm.body, [0, 1, 2], physicsClientId=bm.cid)])
+            for part in bm.bodies[1:]:
+                q = np.array([s[0] for s in pb.getJointStates(part.body, [0, 1, 2], physicsClientId=bm.cid)])
+                drift = max(drift, float(np.abs(q - q0).max()))
+        assert q0[2] > 0.04 and drift < 1e-6
+    finally:
+        bm.close()
+
+
 def test_too_many_feet_is_a_one_line_error():
     sc = dataclasses.replace(_fig5(0.1), motion=(dataclasses.replace(_fig5(0.1).motion[0], duration=0.02),))
-    with pytest.raises(BackendError, match="support_points"):
+    with pytest.raises(BackendError, match="support_points"):  # 2800 feet: 69 multibodies
+        BulletSimulator(support_points=3000).run(sc)
+    with pytest.raises(BackendError, match="foot_mass"):  # 175 feet of 1 g outweigh 0.1 kg
         BulletSimulator(support_points=200).run(sc)
 
 

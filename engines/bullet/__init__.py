@@ -24,10 +24,13 @@ Recipes (``support``):
 Finger friction (``contact.mu``) is Bullet's own contact friction (the product of the
 finger's ``contact.mu`` and the walls' 1). A non-uniform support pressure changes the feet's
 points and loads (explicit points: theirs; a linear density: the rule's points reweighted).
-Multibodies cap the links (:data:`~.settings.MAX_LINKS`), so ``"feet"`` takes at most 41
-support points. What the recipes give is measured by ``pushpose run`` on the bundled
-sweeps and by ``pushpose converge``; ``docs/backends.md`` has the figures with their
-commands.
+A multibody holds at most 41 ``"feet"`` (125 ``"feet_z"``): ``createMultiBody`` builds at
+most :data:`~.settings.MAX_LINKS` links and pybullet's joint-state calls fail above 128
+degrees of freedom even on a multibody loaded from a URDF. More feet go on further
+multibodies of the same planar joints, each carrying its share of the object's mass and
+inertia, whose joints follow the object's by gear constraints. What the recipes give is
+measured by ``pushpose run`` on the bundled sweeps and by ``pushpose converge``;
+``docs/backends.md`` has the figures with their commands.
 
 Importing this package imports pybullet; ``import pushpose`` never does.
 """

@@ -28,8 +28,8 @@ class BulletSimulator(EngineSimulator):
             "default",
             "default",
             {},
-            "feet on x, y, z slides, cone friction, Radon 7-point feet (N <= 36; polar rule on "
-            "an ellipse), dt = 1 ms",
+            "feet on x, y, z slides, cone friction, Radon 7-point feet (N <= 63: 63 on a "
+            "triangle on two multibodies tied by gears; polar rule on an ellipse), dt = 1 ms",
         ),
         ("best", "best", {"dt": 5e-4}, "the default feet, dt = 0.5 ms"),
         ("gauss", "alternative", {"quadrature": "gauss"}, "earlier 3-point Gauss feet (36 on a triangle)"),

@@ -9,6 +9,13 @@
   held at 0 by stiff position motors) and a z slide, the sphere of mass ``foot_mass``
   pressing with the rest of its load ``m w_i g`` as a constant applied force; with
   ``"feet_z"`` only the z slide, the sphere of mass ``m w_i`` (MuJoCo's construction).
+  One multibody holds at most :func:`feet_per_body` feet (``createMultiBody`` builds at
+  most 128 links and pybullet's joint-state calls fail above 128 degrees of freedom);
+  further feet go on further fixed-base multibodies of the same three planar joints, whose
+  joints follow the object's by three gear constraints (ratio -1: equal velocities), and
+  every body's hinge link carries the object's remaining mass and inertia in proportion
+  to its feet (a light hinge between the feet and the gear leaves the solver a chain of
+  light links, and the friction far off Coulomb's).
 * ``"box"``: one free rigid body, the prism of the outline standing on the floor, Bullet's
   default pyramid friction (the naive recipe).
 * The finger is a fixed-base multibody of two heavy links on x and y slides, the second a
@@ -234,7 +241,11 @@ def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> 
     d = points - com
     izz = mass * gyr - float(m_feet @ (d * d).sum(1)) - m_obj * float((c_obj - com) @ (c_obj - com))
     if m_obj <= 0 or izz <= 0:
-        raise BackendError("the feet carry more mass or inertia than the object", kind="numerical")
+        raise BackendError(
+            f"the {n} feet carry more mass or inertia than the object; lower foot_mass "
+            f"(below {mass / n:.3g} kg) or support_points",
+            kind="numerical",
+        )
     # each body's hinge link carries the object's rest in proportion to its feet: a light
     # hinge between feet and gear would leave the solver a chain of light links
     parts = []

@@ -1,7 +1,8 @@
 """Support points for the Bullet feet: few points, so a quadrature of high degree.
 
-Bullet's multibody caps the number of links, so the feet must be few (at most 41), and how
-well they stand for the distributed support decides the push: Bullet on the very points of
+Every foot costs Bullet time (beyond 41 they also need further multibodies, see
+:mod:`.model`), so the feet should be few, and how well they stand for the distributed
+support decides the push: Bullet on the very points of
 its feet agrees with the analytic model on the same points to a few hundredths of a
 degree, so the quadrature's error is the backend's (``reports/engines/bullet_error_split.txt``).
 
