@@ -96,9 +96,10 @@ def test_polar_feet_on_an_ellipse_integrate_its_moments():
 def test_bullet_on_its_feet_is_the_analytic_model_on_the_same_points():
     # the backend's own dynamics, quadrature aside: the analytic model with the feet's
     # points and loads as its support (plane.pressure kind "points") is the oracle.
-    # Measured 0.004-0.010 deg on Figure 5 samples 3, 4, 39 and 0.044 deg here (s0 = 5 cm),
-    # growing to the end of the push (reports/engines/bullet_error_split.txt); the
-    # quadrature's share on those samples is 0.1-0.6 deg
+    # Measured 0.006-0.021 deg on Figure 5 samples 4, 19, 39 and 0.080 deg here (s0 = 5 cm)
+    # at the defaults, 63 feet on two multibodies tied by gears; 0.045 deg here with
+    # residual_threshold 0 or with 28 feet on one multibody (reports/engines/
+    # bullet-feet-groups/test_push.txt and solver_and_ellipse.txt)
     sc = _fig5(0.05)
     obj = TRI
     pts, w = bullet_support(obj, None, _settings()["support_points"])
@@ -181,7 +182,8 @@ def test_default_push_agrees_with_the_analytic_model():
     traj = BulletSimulator().run(sc)
     ref = make_backend("analytic").run(sc)
     both = (traj.contact != "none") & (ref.contact != "none")
-    # measured 0.042 deg (36 Gauss feet; the rest is the quadrature of the support)
+    # measured 0.081 deg at the defaults (63 Radon feet; 0.045 deg with 28 feet on one
+    # multibody, reports/engines/bullet-feet-groups/test_push.txt)
     assert np.abs(traj.pose[:, 2] - ref.pose[:, 2]).max() < 0.1
     assert np.abs(traj.u[both] - ref.u[both]).max() < 0.1
     assert traj.meta["penetration_max_m"] < 5e-5

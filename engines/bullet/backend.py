@@ -31,7 +31,12 @@ class BulletSimulator(EngineSimulator):
             "feet on x, y, z slides, cone friction, Radon 7-point feet (N <= 63: 63 on a "
             "triangle on two multibodies tied by gears; polar rule on an ellipse), dt = 1 ms",
         ),
-        ("best", "best", {"dt": 5e-4}, "the default feet, dt = 0.5 ms"),
+        (
+            "best",
+            "best",
+            {"support_points": 343, "foot_mass": 1e-4},
+            "343 Radon feet on a triangle (9 multibodies tied by gears), feet of 0.1 g, dt = 1 ms",
+        ),
         ("gauss", "alternative", {"quadrature": "gauss"}, "earlier 3-point Gauss feet (36 on a triangle)"),
         ("feet_z", "naive", {"support": "feet_z"}, "feet on z slides only (biased friction direction)"),
         ("box", "naive", {"support": "box"}, "one prism on the ground, pyramid friction"),
