@@ -33,5 +33,6 @@ for name, ref in (
     du = np.abs(traj.u[both] - ref.u[both]).max()
     dth = np.abs(traj.pose[:, 2] - ref.pose[:, 2]).max()
     print(
-        f"{over} N={traj.meta['support_points']} on {traj.meta['feet_bodies']} multibodies, {name}: max|du| {du:.4f} deg, max|dtheta| {dth:.4f} deg"
+        f"{over} N={traj.meta['support_points']} on {traj.meta['feet_bodies']} multibodies, "
+        f"{name}: max|du| {du:.4f} deg, max|dtheta| {dth:.4f} deg"
     )
