@@ -14,5 +14,6 @@ for label, part in (("all samples", g), ("even samples", g[g["sample"] % 2 == 0]
     ns = part[~part.sensitive.astype(bool)]
     print(
         f"{sys.argv[1]} earlier defaults, {label}: {len(part)} ({len(ns)} non-sensitive), worst "
-        f"{ns.u_max_deg.max():.3f}, median {ns.u_max_deg.median():.3f} deg, {(ns.u_max_deg > 0.5).sum()} above 0.5"
+        f"{ns.u_max_deg.max():.3f}, median {ns.u_max_deg.median():.3f} deg, "
+        f"{(ns.u_max_deg > 0.5).sum()} above 0.5"
     )
