@@ -492,13 +492,13 @@ def _cmd_assumptions(args: argparse.Namespace) -> int:
     return 0
 
 
-def _engine_counts(items: Sequence[str] | None) -> dict[str, int]:
-    """``ENGINE=K`` items (K >= 1) as a mapping; a malformed one is a one-line error."""
+def _engine_counts(items: Sequence[str] | None, key: str = "--default-samples") -> dict[str, int]:
+    """``ENGINE=K`` items (K >= 1) as a mapping; a malformed one is a one-line error naming ``key``."""
     out: dict[str, int] = {}
     for item in items or ():
         name, _, n = item.partition("=")
         if not name or not n.isdigit() or int(n) < 1:
-            raise ScenarioError(f"{item!r} is not ENGINE=K with K >= 1", key="--default-samples")
+            raise ScenarioError(f"{item!r} is not ENGINE=K with K >= 1", key=key)
         out[name] = int(n)
     return out
 
@@ -514,6 +514,7 @@ def _cmd_scorecard(args: argparse.Namespace) -> int:
         docs=args.docs,
         recipe_samples=args.recipe_samples,
         default_samples=_engine_counts(args.default_samples),
+        recipe_samples_by_engine=_engine_counts(args.recipe_samples_for, "--recipe-samples-for"),
         workers=args.workers,
         progress=not args.quiet,
         command=" ".join(["pushpose", *sys.argv[1:]]),
@@ -743,6 +744,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="ENGINE=K",
         help="K evenly spaced samples per sweep for ENGINE's default recipe (repeat; default: every sample)",
+    )
+    p.add_argument(
+        "--recipe-samples-for",
+        action="append",
+        metavar="ENGINE=K",
+        help="K evenly spaced samples per sweep for ENGINE's other recipes "
+        "(repeat; default: --recipe-samples)",
     )
     p.add_argument(
         "--workers", type=_positive_int, default=None, help="worker processes (default: one per core)"

@@ -108,7 +108,7 @@ RECIPES: dict[str, tuple[tuple[Recipe, bool], ...]] = {
     ),
     # Bullet's multibody caps the links, so at most 41 feet ("feet") and 124 ("feet_z")
     "bullet": (
-        (Recipe("bullet", "feet", True, (9, 18, 36)), True),
+        (Recipe("bullet", "feet", True, (9, 18, 36, 63)), True),
         (Recipe("bullet", "feet_z", False, (9, 36, 81)), True),
         (Recipe("bullet", "box", False, ()), False),
     ),

@@ -322,6 +322,7 @@ def run_scorecard(
     docs: str | Path | None = None,
     recipe_samples: int | None = None,
     default_samples: Mapping[str, int] | None = None,
+    recipe_samples_by_engine: Mapping[str, int] | None = None,
     workers: int | None = None,
     progress: bool = True,
     command: str = "",
@@ -332,7 +333,9 @@ def run_scorecard(
     ``recipe_samples`` replaces the per-sweep sample count of the non-default recipes;
     ``default_samples`` maps an engine to the per-sweep sample count of its default recipe
     (evenly spaced, as the other recipes'; default every sample), for an engine too slow
-    for every sample in the time at hand — the table names the engines so cut.
+    for every sample in the time at hand — the table names the engines so cut;
+    ``recipe_samples_by_engine`` does the same for an engine's other recipes (default
+    ``recipe_samples``), for a recipe too slow for that many.
     Returns the JSON document. Raises :class:`ScenarioError` for an unknown or unavailable
     engine and a docs file without the markers.
     """
@@ -357,6 +360,12 @@ def run_scorecard(
             raise ScenarioError(f"'{e}' is not an engine being scored", key="--default-samples")
         if int(k) < 1:
             raise ScenarioError(f"'{e}={k}' must be at least 1 sample", key="--default-samples")
+    cut_recipes = dict(recipe_samples_by_engine or {})
+    for e, k in cut_recipes.items():
+        if e not in engines:
+            raise ScenarioError(f"'{e}' is not an engine being scored", key="--recipe-samples-for")
+        if int(k) < 1:
+            raise ScenarioError(f"'{e}={k}' must be at least 1 sample", key="--recipe-samples-for")
     docs_path = Path(docs) if docs is not None else None
     if docs_path is not None:
         text = docs_path.read_text() if docs_path.exists() else ""
@@ -389,7 +398,8 @@ def run_scorecard(
             if r.role == "default":
                 m = metrics[metrics["backend"] == e]
             else:
-                scs = [_with_settings(_subsample(sc, k_recipe), e, dict(r.settings)) for sc in scenarios]
+                k_e = int(cut_recipes.get(e, k_recipe))
+                scs = [_with_settings(_subsample(sc, k_e), e, dict(r.settings)) for sc in scenarios]
                 m, _ = _run(scs, [e], cache_dir / f"{e}-{r.name}", workers, progress)
                 m = m[m["backend"] == e]
             rows.append(
@@ -425,6 +435,7 @@ def run_scorecard(
         "default_samples": opts["default_samples"],
         "recipe_samples": k_recipe,
         "default_samples_by_engine": {e: int(k) for e, k in cut.items()},
+        "recipe_samples_by_engine": {e: int(k) for e, k in cut_recipes.items()},
         "skipped": [{"scenario": n, "backend": b, "reason": why} for n, b, why in skipped],
         "overhead_probe": {"scenario": probe.name, "s0_m": 0.05},
         "overhead_repeats": OVERHEAD_REPEATS,
@@ -477,7 +488,11 @@ def markdown(doc: Mapping[str, Any]) -> str:
             f" (but {e}: {k} evenly spaced samples per sweep, to fit the time)"
             for e, k in doc.get("default_samples_by_engine", {}).items()
         )
-        + f", the others on {doc['recipe_samples']} evenly spaced samples per sweep; "
+        + f", the others on {doc['recipe_samples']} evenly spaced samples per sweep"
+        + "".join(
+            f" (but {e}'s: {k}, to fit the time)" for e, k in doc.get("recipe_samples_by_engine", {}).items()
+        )
+        + "; "
         "the failed column's denominator is the pushes each row ran. "
         "Order: error ∝ N^-p (vs analytic) and ∝ dt^q (vs the finest dt), default recipe, "
         f"Figure 5 samples. Overhead: CPU time of one push ({doc['overhead_probe']['scenario']}, "

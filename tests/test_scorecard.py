@@ -36,6 +36,8 @@ def quick(tmp_path_factory):
             "1",
             "--docs",
             str(docs),
+            "--recipe-samples-for",
+            "pymunk=1",
             "--quiet",
         ]
     )
@@ -53,7 +55,8 @@ def test_rows_per_recipe_with_every_column(quick):
     ]
     for r in doc["rows"]:
         a = r["accuracy"]
-        assert a["pushes"] == 3 and a["failed"] == 0
+        # the default on the quick run's 3 samples, the other recipes on the 1 asked for
+        assert a["pushes"] == (3 if r["role"] == "default" else 1) and a["failed"] == 0
         assert math.isfinite(a["u_max_worst_deg"]) and a["u_max_worst_deg"] >= a["u_max_median_deg"]
         o = r["overhead"]
         assert o["steps"] > 0 and o["raw_step_s"] > 0
@@ -103,6 +106,7 @@ def test_markdown_and_docs_block(quick):
     out, docs, _ = quick
     md = (out / "scorecard.md").read_text()
     assert "| pymunk | default |" in md and "| pymunk | naive |" in md
+    assert "(but pymunk's: 1, to fit the time)" in md  # the cut denominator is disclosed
     text = docs.read_text()
     assert text.startswith("# Backends\n\nbefore\n\n") and text.endswith("\n\nafter\n")
     assert "old table" not in text and md.strip() in text
@@ -116,6 +120,11 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     assert main([*bad, "pymunk=0"]) == 2
     assert "ENGINE=K" in capsys.readouterr().err
     assert main([*bad, "mujoco=2"]) == 2
+    assert "'mujoco' is not an engine being scored" in capsys.readouterr().err
+    bad[-1] = "--recipe-samples-for"
+    assert main([*bad, "pymunk=x"]) == 2
+    assert "--recipe-samples-for" in capsys.readouterr().err
+    assert main([*bad, "mujoco=1"]) == 2
     assert "'mujoco' is not an engine being scored" in capsys.readouterr().err
     assert not (tmp_path / "e" / "scorecard.json").exists()
     no_marks = tmp_path / "d.md"
