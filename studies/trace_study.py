@@ -825,14 +825,7 @@ def _lr_section(summ: pd.DataFrame, keys: list[str]) -> list[str]:
             "method",
             "ambiguous",
             "ambiguous_true_found",
-            "ambiguous_true_in_lr",
-            "ambiguous_true_found_or_in_lr",
-            "ambiguous_misses",
-            "misses_in_interval",
-            "misses_not_rejected_outside",
-            "misses_rejected",
-            "truth_not_rejected",
-            "search_misses",
+            *LR_COLUMNS,
         ],
     )
 
