@@ -164,6 +164,15 @@ class PushSpace:
         self.geometry: tuple | None = None  # this step's contact, read in the callback
         body.velocity_func = self._velocity_callback
 
+    def step_space(self, dt: float) -> None:
+        """One engine step of ``dt`` seconds, the finger's shape re-added first when the pair
+        needs a cold GJK start (:attr:`fresh_pair`): what a push and the raw step timer both
+        take as the engine's step."""
+        if self.fresh_pair:
+            self.space.remove(self.circle)
+            self.space.add(self.circle)
+        self.space.step(dt)
+
     def _add_joints(self, pts: Array, wts: Array) -> None:
         pymunk = self.pymunk
         static = self.space.static_body

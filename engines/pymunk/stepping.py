@@ -75,7 +75,7 @@ class PushRun(PushSpace):
     def run(self) -> Trajectory:
         sc = self.scenario
         dt = self.dt
-        body, fbody, space = self.body, self.fbody, self.space
+        body, fbody = self.body, self.fbody
         obj, finger = self.obj, self.finger
         is_poly = isinstance(obj, PolygonShape)
         verts = [(float(v[0]), float(v[1])) for v in obj.vertices] if is_poly else []
@@ -119,7 +119,7 @@ class PushRun(PushSpace):
         lx = ly = 0.0
         mode = mode_last
 
-        fresh_pair, circle = self.fresh_pair, self.circle
+        step_space = self.step_space
         path = self.P.tolist()  # the prescribed finger path as Python floats, (n_steps + 2) x 2
         fx, fy = fbody.position
         for k in range(1, self.n_steps + 1):
@@ -129,10 +129,7 @@ class PushRun(PushSpace):
             px_, py_ = path[k]
             fbody.velocity = ((px_ - fx) / dt, (py_ - fy) / dt)
             self.geometry = None
-            if fresh_pair:  # a cold GJK start for a polygon beyond Chipmunk's cached indices
-                space.remove(circle)
-                space.add(circle)
-            space.step(dt)
+            step_space(dt)  # re-adds the finger's shape first beyond Chipmunk's cached indices
             t = k * dt
 
             # -- state checks -----------------------------------------------------

@@ -24,15 +24,12 @@ def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = No
     re-adding the finger's shape where the push does (an ellipse polygon beyond Chipmunk's
     cached vertices, :data:`.model.CACHED_VERTEX_LIMIT`): its cold collision is engine work."""
     run = PushRun(sc, st)
-    space, dt = run.space, run.dt
+    dt = run.dt
     steps = run.n_steps if steps is None else min(steps, run.n_steps)
-    fb, circle, fresh = run.fbody, run.circle, run.fresh_pair
+    fb = run.fbody
     start = time.process_time()
     for k in range(1, steps + 1):
         run.k = k
         fb.velocity = tuple((run.P[k] - np.asarray(fb.position)) / dt)
-        if fresh:
-            space.remove(circle)
-            space.add(circle)
-        space.step(dt)
+        run.step_space(dt)
     return (time.process_time() - start) / steps
