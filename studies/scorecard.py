@@ -313,6 +313,20 @@ FULL: dict[str, Any] = {
 }
 
 
+def _engine_sample_counts(
+    counts: Mapping[str, int] | None, engines: Sequence[str], key: str
+) -> dict[str, int]:
+    """``counts`` (engine -> samples per sweep) checked against the engines being scored; a
+    bad entry is a :class:`ScenarioError` naming ``key``."""
+    out = dict(counts or {})
+    for e, k in out.items():
+        if e not in engines:
+            raise ScenarioError(f"'{e}' is not an engine being scored", key=key)
+        if int(k) < 1:
+            raise ScenarioError(f"'{e}={k}' must be at least 1 sample", key=key)
+    return out
+
+
 def run_scorecard(
     out_dir: str | Path,
     *,
@@ -354,18 +368,8 @@ def run_scorecard(
         if e == "analytic":
             raise ScenarioError("analytic is the reference, not an engine to score", key="--engine")
         get_backend(e)  # unknown -> ScenarioError, not installed -> BackendUnavailable
-    cut = dict(default_samples or {})
-    for e, k in cut.items():
-        if e not in engines:
-            raise ScenarioError(f"'{e}' is not an engine being scored", key="--default-samples")
-        if int(k) < 1:
-            raise ScenarioError(f"'{e}={k}' must be at least 1 sample", key="--default-samples")
-    cut_recipes = dict(recipe_samples_by_engine or {})
-    for e, k in cut_recipes.items():
-        if e not in engines:
-            raise ScenarioError(f"'{e}' is not an engine being scored", key="--recipe-samples-for")
-        if int(k) < 1:
-            raise ScenarioError(f"'{e}={k}' must be at least 1 sample", key="--recipe-samples-for")
+    cut = _engine_sample_counts(default_samples, engines, "--default-samples")
+    cut_recipes = _engine_sample_counts(recipe_samples_by_engine, engines, "--recipe-samples-for")
     docs_path = Path(docs) if docs is not None else None
     if docs_path is not None:
         text = docs_path.read_text() if docs_path.exists() else ""
