@@ -22,6 +22,8 @@ import math
 import numpy as np
 from scipy.special import roots_jacobi
 
+from pushpose.engines.bullet.support import _sub_triangles  # the feet's own sub-triangle walk
+
 D6 = [
     (0.116786275726379, (0.501426509658179, 0.249286745170910, 0.249286745170910)),
     (0.050844906370207, (0.873821971016996, 0.063089014491502, 0.063089014491502)),
@@ -105,7 +107,6 @@ def fan_polar(shape, nr, nt):
 
 def whole_tri(shape, k, rule="g3"):
     v = np.asarray(shape.vertices, float)
-    v[0]
     if rule == "g3":
         bc = np.array([[2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
         wb = np.ones(3) / 3
@@ -118,15 +119,9 @@ def whole_tri(shape, k, rule="g3"):
     for m in range(1, len(v) - 1):
         a, b, c = v[0], v[m], v[m + 1]
         area = 0.5 * abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
-        for i in range(k):
-            for j in range(k - i):
-                tris = [((i, j), (i + 1, j), (i, j + 1))]
-                if i + j < k - 1:
-                    tris.append(((i + 1, j), (i + 1, j + 1), (i, j + 1)))
-                for tri in tris:
-                    corners = np.array([a + (ii / k) * (b - a) + (jj / k) * (c - a) for ii, jj in tri])
-                    pts.append(bc @ corners)
-                    wts.append(wb * area / k**2)
+        for corners in _sub_triangles(a, b, c, k):
+            pts.append(bc @ corners)
+            wts.append(wb * area / k**2)
     p = np.vstack(pts)
     w = np.concatenate(wts)
     w = w / w.sum()
