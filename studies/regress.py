@@ -245,10 +245,11 @@ def check_gate(metrics: pd.DataFrame) -> GateResult:
 
 
 def summary_lines(result: GateResult, failures: list[Failure]) -> list[str]:
-    """The regress headline; its last line is ``gate: N passed, N failed, N skipped``.
+    """The regress headline; its last line is ``gate: N passed, N failed, N exempt``.
 
     ``failures`` are all failures (the gate's and the baseline's). Passed: gated samples
-    without a failure; skipped: exempt samples without one (they ran; see the EXEMPT lines).
+    without a failure; exempt: exempt samples without one (they ran and their agreement is
+    reported, see the EXEMPT lines, but their bounds are not held; JUnit marks them skipped).
     """
     lines = []
     for e in result.exempt:
@@ -279,7 +280,7 @@ def summary_lines(result: GateResult, failures: list[Failure]) -> list[str]:
     n_bad = len(bad_keys)
     n_bad_exempt = len({f"{s}[{i}] {b}" for s, i, b in bad_keys} & exempt_keys)
     passed = result.gated - (n_bad - n_bad_exempt)
-    lines.append(f"gate: {passed} passed, {n_bad} failed, {n - n_bad_exempt} skipped")
+    lines.append(f"gate: {passed} passed, {n_bad} failed, {n - n_bad_exempt} exempt")
     return lines
 
 

@@ -112,7 +112,7 @@ def test_a_failed_sensitive_push_is_a_failure_and_a_sensitive_one_that_ran_is_re
     assert res.worst_all["u_max_deg"].value == 4.0 and res.worst_all["u_max_deg"].exempt
     assert res.worst_gated["u_max_deg"].value == 0.7 and "s[4]" in res.worst_gated["u_max_deg"].where
     lines = summary_lines(res, res.failures)
-    assert lines[-1] == "gate: 1 passed, 2 failed, 2 skipped"
+    assert lines[-1] == "gate: 1 passed, 2 failed, 2 exempt"
     assert any(line.startswith("EXEMPT s[2] pymunk: sensitive") and "u_max_deg = 4" in line for line in lines)
     assert any(line.startswith("exempt: 2 of 5 samples") and "1 of them outside" in line for line in lines)
     worst = next(line for line in lines if line.startswith("worst u_max_deg"))
