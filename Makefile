@@ -32,12 +32,15 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 # the agreement gate: every engine against the analytic model on a fast subset, and the
-# metrics against the stored baseline (`make gate-baseline` records a new one)
+# metrics against the stored baseline (`make gate-baseline` records a new one). All four
+# engines are named (regress's default is the built-in ones only); the pairs listed in
+# .ci/not-gated.toml run and are reported (NOT GATED lines) but held to the baseline only
+GATE_ENGINES := --backend mujoco --backend pymunk --backend drake --backend bullet
 gate: $(STAMP)
-	$(BIN)/pushpose regress .ci/gate/*.toml --baseline .ci/gate/baseline.json --junit reports/gate-junit.xml --quiet
+	$(BIN)/pushpose regress .ci/gate/*.toml $(GATE_ENGINES) --not-gated .ci/not-gated.toml --baseline .ci/gate/baseline.json --junit reports/gate-junit.xml --quiet
 
 gate-baseline: $(STAMP)
-	$(BIN)/pushpose regress .ci/gate/*.toml --baseline .ci/gate/baseline.json --update-baseline --quiet
+	$(BIN)/pushpose regress .ci/gate/*.toml $(GATE_ENGINES) --not-gated .ci/not-gated.toml --baseline .ci/gate/baseline.json --update-baseline --quiet
 
 # the held-out part of the gate: random shapes from a seed no tuning used (see the script)
 gate-heldout: $(STAMP)

@@ -232,6 +232,11 @@ def _cmd_regress(args: argparse.Namespace) -> int:
         _check_writable_file(Path(args.junit), key="--junit")
     if args.update_baseline:
         _check_writable_file(Path(args.baseline), key="--baseline")
+    not_gated = {}
+    if args.not_gated:
+        from pushpose.studies.not_gated import load_not_gated
+
+        not_gated = load_not_gated(Path(args.not_gated))
     # run folders and metrics.csv files are read; scenario files are run
     is_metrics = [Path(t).is_dir() or t.endswith(".csv") for t in args.targets]
     files = [t for t, m in zip(args.targets, is_metrics, strict=True) if not m]
@@ -252,7 +257,11 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     if files:
         for name, backend, reason in res.skipped:  # said even with --quiet: not a pass
             print(f"NOT RUN {name} {backend}: {reason}")
-    gate = check_gate(metrics)
+    gate = check_gate(metrics, not_gated)
+    ran_pairs = set(zip(metrics["scenario"], metrics["backend"], strict=True))
+    for sc, b in not_gated:
+        if (sc, b) not in ran_pairs:
+            print(f"note --not-gated {args.not_gated}: {sc} on {b} has no sample in this run")
     failures = list(gate.failures)
     notes: list[str] = []
     if args.baseline and not args.update_baseline:
@@ -263,7 +272,7 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     for n in notes:
         print(n)
     if args.junit:
-        write_junit(Path(args.junit), metrics, failures)
+        write_junit(Path(args.junit), metrics, failures, not_gated)
     if args.update_baseline:
         from pushpose.atomic import atomic_write_text
 
@@ -606,6 +615,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--junit", default=None, help="write JUnit XML here")
     p.add_argument("--baseline", default=None, help="baseline JSON to compare the metrics with")
     p.add_argument("--update-baseline", action="store_true", help="record the metrics as the new baseline")
+    p.add_argument(
+        "--not-gated",
+        default=None,
+        metavar="FILE",
+        help="TOML list of scenario/backend pairs run and reported but not held to their tolerance",
+    )
     p.add_argument(
         "--drift", type=_nonnegative_float, default=0.5, help="allowed fractional growth over the baseline"
     )

@@ -10,6 +10,12 @@ start can be trusted, see :mod:`pushpose.studies.compare`) in a scenario that do
 (one ``EXEMPT`` line each, saying why and whether they agree), and the headline gives every
 metric's worst over all samples that ran beside its worst over the gated ones.
 
+A scenario and engine pair listed with ``--not-gated FILE`` (:mod:`pushpose.studies.not_gated`:
+an engine measured to miss that scenario at its defaults) is run and reported (one ``NOT
+GATED`` line per pair, its samples' agreement, counted in the summary) but its samples that
+ran and are not exempt are not held to their bounds; a failed push there is still a failure,
+and so is a metric grown beyond the baseline.
+
 Against a stored baseline, a metric fails when it grows beyond ``old * (1 + drift) + floor``
 (floors: 0.02 deg for angles, 20 um for positions, 0.01 for the contact mismatch, about one
 output row in a hundred), so noise-level changes of tiny errors do not trip the gate.
@@ -30,6 +36,7 @@ import pandas as pd
 
 from pushpose.atomic import atomic_write_text
 from pushpose.errors import ScenarioError
+from pushpose.studies.not_gated import NotGated
 
 __all__ = [
     "BASELINE_FLOORS",
@@ -38,11 +45,13 @@ __all__ = [
     "Exempt",
     "Failure",
     "GateResult",
+    "Ungated",
     "check_baseline",
     "check_gate",
     "exempt_mask",
     "exempt_reason",
     "load_metrics",
+    "not_gated_mask",
     "summary_lines",
     "write_junit",
 ]
@@ -126,6 +135,17 @@ def exempt_mask(metrics: pd.DataFrame) -> pd.Series:
     return (metrics["status"] == "ok") & sens & ~inc
 
 
+def not_gated_mask(metrics: pd.DataFrame, pairs: Mapping[tuple[str, str], NotGated]) -> pd.Series:
+    """Rows of a listed (scenario, backend) pair that ran and are not exempt."""
+    if not len(metrics):
+        return pd.Series([], dtype=bool)
+    listed = pd.Series(
+        [(sc, b) in pairs for sc, b in zip(metrics["scenario"], metrics["backend"], strict=True)],
+        index=metrics.index,
+    )
+    return (metrics["status"] == "ok") & listed & ~exempt_mask(metrics)
+
+
 def exempt_reason(row: Mapping[str, Any]) -> tuple[str, str]:
     """Why a sensitive sample is exempt: (kind, words), kind one of the keys of
     :data:`EXEMPT_KINDS`."""
@@ -172,11 +192,13 @@ class Worst:
     value: float
     where: str
     exempt: bool
+    not_gated: bool = False
 
     def text(self) -> str:
         if not math.isfinite(self.value):
             return "–"
-        return f"{self.value:.4g} ({self.where}{', exempt' if self.exempt else ''})"
+        tag = ", exempt" if self.exempt else ", not gated" if self.not_gated else ""
+        return f"{self.value:.4g} ({self.where}{tag})"
 
 
 @dataclass(frozen=True)
@@ -190,13 +212,26 @@ class Exempt:
     violations: list[tuple[str, float, float]]
 
 
+@dataclass(frozen=True)
+class Ungated:
+    """A sample of a not-gated pair that ran: scenario, sample, backend, the pair's reason,
+    the bounds it exceeds as (metric, value, bound)."""
+
+    scenario: str
+    sample: int
+    backend: str
+    reason: str
+    violations: list[tuple[str, float, float]]
+
+
 @dataclass
 class GateResult:
     """What :func:`check_gate` found.
 
     ``gated``: samples held to the gate (every failed push, every sample that ran and is not
-    exempt); ``exempt``: every exempt sample; ``worst_all`` / ``worst_gated``: per gated metric
-    the worst over every sample that ran and over the gated ones that ran.
+    exempt nor of a not-gated pair); ``exempt``: every exempt sample; ``ungated``: every
+    sample of a not-gated pair that ran and is not exempt; ``worst_all`` / ``worst_gated``: per
+    gated metric the worst over every sample that ran and over the gated ones that ran.
     """
 
     failures: list[Failure]
@@ -205,22 +240,29 @@ class GateResult:
     worst_all: dict[str, Worst] = field(default_factory=dict)
     worst_gated: dict[str, Worst] = field(default_factory=dict)
     total: int = 0
+    ungated: list[Ungated] = field(default_factory=list)
 
 
-def _worst(rows: pd.DataFrame, metric: str, exempt: pd.Series) -> Worst:
+def _worst(rows: pd.DataFrame, metric: str, exempt: pd.Series, ungated: pd.Series) -> Worst:
     v = rows[metric].astype(float)
     v = v[v.notna()]
     if not len(v):
         return Worst(math.nan, "", False)
     i = v.idxmax()
-    return Worst(float(v[i]), _where(rows.loc[i]), bool(exempt[i]))
+    return Worst(float(v[i]), _where(rows.loc[i]), bool(exempt[i]), bool(ungated[i]))
 
 
-def check_gate(metrics: pd.DataFrame) -> GateResult:
-    """Check every sample: status first, then (unless exempt) its bounds."""
+def check_gate(
+    metrics: pd.DataFrame, not_gated: Mapping[tuple[str, str], NotGated] | None = None
+) -> GateResult:
+    """Check every sample: status first, then (unless exempt or of a ``not_gated`` pair) its
+    bounds."""
+    pairs = not_gated or {}
     failures: list[Failure] = []
     exempt_rows = exempt_mask(metrics)
+    ungated_rows = not_gated_mask(metrics, pairs)
     exempt: list[Exempt] = []
+    ungated: list[Ungated] = []
     gated = 0
     for i, row in metrics.iterrows():
         if row["status"] != "ok":
@@ -232,33 +274,58 @@ def check_gate(metrics: pd.DataFrame) -> GateResult:
         if exempt_rows[i]:
             exempt.append(Exempt(_where(row), *exempt_reason(row), _violations(row)))
             continue
+        if ungated_rows[i]:
+            sc, b = row["scenario"], row["backend"]
+            ungated.append(Ungated(sc, int(row["sample"]), b, pairs[(sc, b)].reason, _violations(row)))
+            continue
         gated += 1
         for m, value, bound in _violations(row):
             failures.append(Failure(row["scenario"], int(row["sample"]), row["backend"], m, value, bound))
     ran = metrics[metrics["status"] == "ok"] if len(metrics) else metrics
-    in_gate = ran[~exempt_rows[ran.index]] if len(ran) else ran
-    result = GateResult(failures, gated, exempt, total=len(metrics))
+    in_gate = ran[~(exempt_rows | ungated_rows)[ran.index]] if len(ran) else ran
+    result = GateResult(failures, gated, exempt, total=len(metrics), ungated=ungated)
     for m in GATED:
-        result.worst_all[m] = _worst(ran, m, exempt_rows)
-        result.worst_gated[m] = _worst(in_gate, m, exempt_rows)
+        result.worst_all[m] = _worst(ran, m, exempt_rows, ungated_rows)
+        result.worst_gated[m] = _worst(in_gate, m, exempt_rows, ungated_rows)
     return result
 
 
+def _verdict(violations: list[tuple[str, float, float]], sep: str = "; ") -> str:
+    if not violations:
+        return "within tolerance"
+    return "outside tolerance: " + sep.join(f"{m} = {v:.6g} (bound {b:.6g})" for m, v, b in violations)
+
+
+def _not_gated_lines(ungated: list[Ungated]) -> list[str]:
+    """One ``NOT GATED scenario backend: reason; [i] verdict; ...`` line per pair."""
+    pairs: dict[tuple[str, str], list[Ungated]] = {}
+    for u in ungated:
+        pairs.setdefault((u.scenario, u.backend), []).append(u)
+    lines = []
+    for (sc, b), samples in pairs.items():
+        each = "; ".join(f"[{u.sample}] {_verdict(u.violations, sep=', ')}" for u in samples)
+        cleared = (
+            " (every sample within tolerance now: the exclusion can go)"
+            if not any(u.violations for u in samples)
+            else ""
+        )
+        lines.append(f"NOT GATED {sc} {b}: {samples[0].reason}; {each}{cleared}")
+    return lines
+
+
 def summary_lines(result: GateResult, failures: list[Failure]) -> list[str]:
-    """The regress headline; its last line is ``gate: N passed, N failed, N exempt``.
+    """The regress headline; its last line is
+    ``gate: N passed, N failed, N exempt, N not gated``.
 
     ``failures`` are all failures (the gate's and the baseline's). Passed: gated samples
     without a failure; exempt: exempt samples without one (they ran and their agreement is
-    reported, see the EXEMPT lines, but their bounds are not held; JUnit marks them skipped).
+    reported, see the EXEMPT lines, but their bounds are not held; JUnit marks them skipped);
+    not gated: samples of a not-gated pair without one (the NOT GATED lines).
     """
     lines = []
     for e in result.exempt:
-        verdict = (
-            "outside tolerance: " + "; ".join(f"{m} = {v:.6g} (bound {b:.6g})" for m, v, b in e.violations)
-            if e.violations
-            else "within tolerance"
-        )
-        lines.append(f"EXEMPT {e.where}: sensitive, {e.reason}; {verdict}")
+        lines.append(f"EXEMPT {e.where}: sensitive, {e.reason}; {_verdict(e.violations)}")
+    lines += _not_gated_lines(result.ungated)
     for m in GATED:
         lines.append(
             f"worst {m}: {result.worst_gated[m].text()} over the gated samples; "
@@ -275,12 +342,25 @@ def summary_lines(result: GateResult, failures: list[Failure]) -> list[str]:
         )
     else:
         lines.append(f"exempt: none of {result.total} samples")
+    k = len(result.ungated)
+    if k:
+        n_pairs = len({(u.scenario, u.backend) for u in result.ungated})
+        outside = sum(1 for u in result.ungated if u.violations)
+        lines.append(
+            f"not gated: {k} of {result.total} samples, in {n_pairs} listed scenario and engine "
+            f"pair(s) (--not-gated), ran outside the tolerance check; {outside} of them outside "
+            "tolerance; still held to the baseline"
+        )
     bad_keys = {(f.scenario, f.sample, f.backend) for f in failures}
     exempt_keys = {e.where for e in result.exempt}
+    ungated_keys = {(u.scenario, u.sample, u.backend) for u in result.ungated}
     n_bad = len(bad_keys)
     n_bad_exempt = len({f"{s}[{i}] {b}" for s, i, b in bad_keys} & exempt_keys)
-    passed = result.gated - (n_bad - n_bad_exempt)
-    lines.append(f"gate: {passed} passed, {n_bad} failed, {n - n_bad_exempt} exempt")
+    n_bad_ungated = len(bad_keys & ungated_keys)
+    passed = result.gated - (n_bad - n_bad_exempt - n_bad_ungated)
+    lines.append(
+        f"gate: {passed} passed, {n_bad} failed, {n - n_bad_exempt} exempt, {k - n_bad_ungated} not gated"
+    )
     return lines
 
 
@@ -328,13 +408,20 @@ def check_baseline(metrics: pd.DataFrame, baseline: Path, drift: float) -> tuple
     return failures, notes
 
 
-def write_junit(path: Path, metrics: pd.DataFrame, failures: list[Failure]) -> None:
-    """JUnit XML: one test case per sample and engine backend; exempt samples are skipped
-    with their reason and agreement, failed pushes are failures."""
+def write_junit(
+    path: Path,
+    metrics: pd.DataFrame,
+    failures: list[Failure],
+    not_gated: Mapping[tuple[str, str], NotGated] | None = None,
+) -> None:
+    """JUnit XML: one test case per sample and engine backend; exempt samples and those of a
+    ``not_gated`` pair are skipped with their reason and agreement; failures are failures."""
+    pairs = not_gated or {}
     by_key: dict[str, list[Failure]] = {}
     for f in failures:
         by_key.setdefault(f"{f.scenario}/{f.sample}/{f.backend}", []).append(f)
     exempt_rows = exempt_mask(metrics)
+    ungated_rows = not_gated_mask(metrics, pairs)
     cases = []
     n_skip = 0
     for i, row in metrics.iterrows():
@@ -348,6 +435,11 @@ def write_junit(path: Path, metrics: pd.DataFrame, failures: list[Failure]) -> N
             bad = _violations(row)
             agrees = "outside tolerance" if bad else "within tolerance"
             msg = f"exempt, sensitive: {exempt_reason(row)[1]}; {agrees}"
+            body = f"<skipped message={quoteattr(msg)}/>"
+            n_skip += 1
+        elif ungated_rows[i]:
+            reason = pairs[(row["scenario"], row["backend"])].reason
+            msg = f"not gated: {reason}; {_verdict(_violations(row), sep=', ')}"
             body = f"<skipped message={quoteattr(msg)}/>"
             n_skip += 1
         cases.append(f'  <testcase classname="pushpose.studies.regress" name={name}>{body}</testcase>')

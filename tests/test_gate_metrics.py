@@ -12,8 +12,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from pushpose.cli import main
 from pushpose.studies.compare import agreement
-from pushpose.studies.regress import check_gate, exempt_mask, summary_lines
+from pushpose.studies.not_gated import NotGated
+from pushpose.studies.regress import check_gate, exempt_mask, summary_lines, write_junit
 
 
 def _trajectory(n: int = 101, dt: float = 0.01, theta_end: float = 30.0) -> pd.DataFrame:
@@ -112,7 +114,7 @@ def test_a_failed_sensitive_push_is_a_failure_and_a_sensitive_one_that_ran_is_re
     assert res.worst_all["u_max_deg"].value == 4.0 and res.worst_all["u_max_deg"].exempt
     assert res.worst_gated["u_max_deg"].value == 0.7 and "s[4]" in res.worst_gated["u_max_deg"].where
     lines = summary_lines(res, res.failures)
-    assert lines[-1] == "gate: 1 passed, 2 failed, 2 exempt"
+    assert lines[-1] == "gate: 1 passed, 2 failed, 2 exempt, 0 not gated"
     assert any(line.startswith("EXEMPT s[2] pymunk: sensitive") and "u_max_deg = 4" in line for line in lines)
     assert any(line.startswith("exempt: 2 of 5 samples") and "1 of them outside" in line for line in lines)
     worst = next(line for line in lines if line.startswith("worst u_max_deg"))
@@ -122,3 +124,107 @@ def test_a_failed_sensitive_push_is_a_failure_and_a_sensitive_one_that_ran_is_re
 def test_nan_metrics_fail_the_gate():
     res = check_gate(_metrics([{"contact_mismatch_fraction": math.nan}]))
     assert [f.metric for f in res.failures] == ["contact_mismatch_fraction"]
+
+
+_PAIRS = {("s", "bullet"): NotGated("s", "bullet", "measured to miss s at its defaults")}
+
+
+def _with_a_not_gated_pair() -> pd.DataFrame:
+    return _metrics(
+        [
+            {},  # gated, passes
+            {"backend": "bullet", "u_max_deg": 0.9},  # listed pair, outside tolerance
+            {"backend": "bullet", "status": "failed", "error": "BackendError: lost the object"},
+            {"backend": "bullet"},  # listed pair, within tolerance
+            {"backend": "bullet", "sensitive": True, "sensitivity_deg_per_mm": 12.0, "u_max_deg": 0.3},
+            {"scenario": "t", "backend": "bullet", "u_max_deg": 0.8},  # pair not listed: gated
+        ]
+    )
+
+
+def test_a_not_gated_pair_is_reported_not_held_and_a_failed_push_there_still_fails(tmp_path):
+    m = _with_a_not_gated_pair()
+    # without the list, sample 1 fails its bound; with it, only the crash and the unlisted pair
+    assert (1, "u_max_deg") in [(f.sample, f.metric) for f in check_gate(m).failures]
+    res = check_gate(m, _PAIRS)
+    assert [(f.sample, f.metric) for f in res.failures] == [(2, "status"), (5, "u_max_deg")]
+    assert res.gated == 3 and len(res.exempt) == 1  # exempt before not gated
+    assert [(u.sample, u.violations) for u in res.ungated] == [(1, [("u_max_deg", 0.9, 0.5)]), (3, [])]
+    lines = summary_lines(res, res.failures)
+    assert lines[-1] == "gate: 1 passed, 2 failed, 1 exempt, 2 not gated"
+    assert (
+        "NOT GATED s bullet: measured to miss s at its defaults; "
+        "[1] outside tolerance: u_max_deg = 0.9 (bound 0.5); [3] within tolerance"
+    ) in lines
+    assert any(line.startswith("not gated: 2 of 6 samples") and "1 of them outside" in line for line in lines)
+    worst = next(line for line in lines if line.startswith("worst u_max_deg"))
+    assert "0.8 (t[5] bullet) over the gated" in worst and "0.9 (s[1] bullet, not gated)" in worst
+    junit = tmp_path / "j.xml"
+    write_junit(junit, m, res.failures, _PAIRS)
+    xml = junit.read_text()
+    assert 'failures="2" skipped="3"' in xml
+    assert "not gated: measured to miss s at its defaults; outside tolerance: u_max_deg = 0.9" in xml
+
+
+def test_a_not_gated_pair_within_tolerance_says_its_exclusion_can_go():
+    res = check_gate(_metrics([{"backend": "bullet"}, {"backend": "bullet"}]), _PAIRS)
+    (line,) = [x for x in summary_lines(res, res.failures) if x.startswith("NOT GATED")]
+    assert line.endswith(
+        "[0] within tolerance; [1] within tolerance (every sample within tolerance now: the exclusion can go)"
+    )
+
+
+def _not_gated_file(path, body: str = ""):
+    f = path / "ng.toml"
+    f.write_text(body or '[[not_gated]]\nscenario = "s"\nbackend = "bullet"\nreason = "measured to miss s"\n')
+    return f
+
+
+def test_not_gated_samples_are_still_held_to_the_baseline(tmp_path, capsys):
+    m = _with_a_not_gated_pair().drop(index=[2, 5])  # no crash, no unlisted failure
+    csv = tmp_path / "metrics.csv"
+    m.to_csv(csv, index=False)
+    ng, base = _not_gated_file(tmp_path), tmp_path / "base.json"
+    assert (
+        main(["regress", str(csv), "--not-gated", str(ng), "--baseline", str(base), "--update-baseline"]) == 0
+    )
+    assert main(["regress", str(csv), "--not-gated", str(ng), "--baseline", str(base)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "gate: 1 passed, 0 failed, 1 exempt, 2 not gated"
+    # sample 1 grows from 0.9 to 1.5 deg: beyond 0.9 * 1.5 + 0.02, a regression though not gated
+    m.loc[1, "u_max_deg"] = 1.5
+    m.to_csv(csv, index=False)
+    assert main(["regress", str(csv), "--not-gated", str(ng), "--baseline", str(base)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert "FAIL s[1] bullet: u_max_deg drift = 1.5 (bound 1.37)" in out
+    assert out[-1] == "gate: 1 passed, 1 failed, 1 exempt, 1 not gated"
+
+
+@pytest.mark.parametrize(
+    "body,needle",
+    [
+        (
+            '[[not_gated]]\nscenario = "s"\nbackend = "bullet"\n',
+            "ng.toml: not_gated[0].reason: missing or empty",
+        ),
+        (
+            '[[not_gated]]\nscenario = "s"\nbackend = "bullet"\nreason = "r"\nsample = 1\n',
+            "ng.toml: not_gated[0].sample: unknown key",
+        ),
+        (
+            '[[not_gated]]\nscenario = "s"\nbackend = "b"\nreason = "r"\n'
+            '[[not_gated]]\nscenario = "s"\nbackend = "b"\nreason = "again"\n',
+            "ng.toml: not_gated[1]: s on b is listed twice",
+        ),
+        ('[not_gatd]\nscenario = "s"\n', "ng.toml: not_gatd: unknown table"),
+        ("[[not_gated]\n", "ng.toml: unreadable"),
+    ],
+)
+def test_a_bad_not_gated_file_is_exit_2_naming_file_and_key(tmp_path, capsys, body, needle):
+    csv = tmp_path / "metrics.csv"
+    _metrics([{}]).to_csv(csv, index=False)
+    ng = _not_gated_file(tmp_path, body)
+    junit = tmp_path / "j.xml"
+    assert main(["regress", str(csv), "--not-gated", str(ng), "--junit", str(junit)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1
+    assert not junit.exists()  # nothing half-written

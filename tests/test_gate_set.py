@@ -90,3 +90,29 @@ def test_pymunk_refuses_finger_friction_on_an_ellipse(mu_c, refused):
     assert (reason is not None) == refused
     if refused:
         assert "contact.mu" in reason and "held-out" in reason
+
+
+def _gate_engines() -> set[str]:
+    """The engines `make gate` names (the Makefile's GATE_ENGINES)."""
+    line = next(x for x in (ROOT / "Makefile").read_text().splitlines() if x.startswith("GATE_ENGINES"))
+    words = line.split(":=", 1)[1].split()
+    assert words[::2] == ["--backend"] * (len(words) // 2) and len(words) % 2 == 0, line
+    return set(words[1::2])
+
+
+def test_the_gate_runs_every_engine_pushpose_ships():
+    from pushpose.registry import _BUILTIN, _OPTIONAL  # the project's own, not plugins
+
+    engines = (set(_BUILTIN) | set(_OPTIONAL)) - {"analytic"}
+    assert {"mujoco", "pymunk", "drake", "bullet"} <= engines
+    assert _gate_engines() == engines
+
+
+def test_every_not_gated_pair_names_a_gate_scenario_and_a_gated_engine():
+    from pushpose.studies.not_gated import load_not_gated
+
+    pairs = load_not_gated(ROOT / ".ci" / "not-gated.toml")
+    names = {load_scenario(f).name for f in GATE.glob("*.toml")}
+    engines = _gate_engines()
+    for sc, backend in pairs:
+        assert sc in names and backend in engines, (sc, backend)

@@ -223,4 +223,4 @@ def test_a_crashed_sensitive_push_fails_the_gate(tmp_path, capsys):
     fails = [line for line in out.splitlines() if line.startswith("FAIL")]
     assert len(fails) == 1 and fails[0].startswith("FAIL figure5-triangle[0] pymunk: status = ")
     assert "penetration" in fails[0]
-    assert out.splitlines()[-1] == "gate: 0 passed, 1 failed, 0 exempt"
+    assert out.splitlines()[-1] == "gate: 0 passed, 1 failed, 0 exempt, 0 not gated"
