@@ -118,18 +118,23 @@ class _Stepper:
         tw = pm.tangent
         self.sg_ctx = None if tw is None else tw.scene_graph.GetMyMutableContextFromRoot(self.ctx)
         self.tangent_phi = math.nan  # the last contact normal's angle in the object frame, rad
+        self.wall_key: tuple[float, ...] = ()  # a polygon's wall box pose, as last placed
 
     def place_tangent(self) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
         with the finger in the current state (and an elliptic finger's sphere where its point
         nearest the box is the finger's contact point), so Drake's closed-form box-sphere
         query returns the exact normal, depth and witness points
-        (:func:`pushpose.engines.drake.tangent.ellipse_contact`)."""
+        (:func:`pushpose.engines.drake.tangent.ellipse_contact`). A polygon: the one box on
+        its edge or vertex nearest the finger (:func:`pushpose.engines.drake.walls.nearest_wall`),
+        re-posed only when that box moves (every step at a vertex)."""
         tw = self.pm.tangent
         if tw is None or self.pm.finger_q < 0:
             return
+        from pydrake.geometry import Box
         from pydrake.math import RigidTransform, RotationMatrix
 
+        from pushpose.engines.drake.model import TANGENT_LENGTH
         from pushpose.engines.drake.tangent import ellipse_contact
 
         x = self.qv()
@@ -139,6 +144,18 @@ class _Stepper:
         co, so = math.cos(oth), math.sin(oth)
         dx, dy = fx - ox, fy - oy
         centre = np.array([co * dx + so * dy, -so * dx + co * dy])  # finger centre, object frame
+        if tw.outline is not None:  # a polygon: the box of the nearest edge or vertex
+            from pushpose.engines.drake.settings import WALL_HALF
+            from pushpose.engines.drake.walls import nearest_wall
+
+            box = nearest_wall(tw.outline, centre, WALL_HALF, WALL_THICKNESS, TANGENT_LENGTH)
+            p3, heading, size = box[1]
+            key = (float(heading), float(p3[0]), float(p3[1]))
+            if key != self.wall_key:  # an edge's box stays put while that edge is nearest
+                X_BW = RigidTransform(RotationMatrix.MakeZRotation(heading), p3)
+                tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, Box(*size), X_BW)
+                self.wall_key = key
+            return
         fr = ellipse_contact(
             tw.a,
             tw.b,
@@ -262,7 +279,8 @@ class DrakeSimulator(EngineSimulator):
             "alternative",
             {"walls": "boxes"},
             "an ellipse's walls as 512 fixed tangent boxes, an ellipse finger a convex prism "
-            "(the earlier default; polygons as the default)",
+            "(the earlier default; a polygon's walls one fixed box per edge, the default before "
+            "the nearest-feature box)",
         ),
         (
             "hydroelastic",

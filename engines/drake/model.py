@@ -79,7 +79,7 @@ from pushpose.engines.drake.settings import (
     WALL_HALF,
     WALL_THICKNESS,
 )
-from pushpose.engines.drake.walls import ellipse_boxes, polygon_boxes, vertex_posts
+from pushpose.engines.drake.walls import edge_box, ellipse_boxes, polygon_boxes, vertex_posts
 from pushpose.engines.support import engine_outline
 from pushpose.errors import BackendError
 from pushpose.geometry import DiscFinger, EllipseFinger, EllipseShape, Finger, ObjectShape
@@ -136,6 +136,10 @@ class TangentWalls:
     finger_axes: tuple[float, float] | None
     finger_angle: float
     finger_sphere: Any = None
+    #: A polygon (``walls = "tangent"``, disc finger): its outline (m, 2) m, CCW, whose
+    #: nearest feature to the finger carries the one box (:func:`walls.nearest_wall`);
+    #: ``a``, ``b`` are then 0. None for an ellipse.
+    outline: Array | None = None
 
 
 @dataclass
@@ -360,8 +364,11 @@ def build_model(
     # convex prism 0.63 deg at a fifth of the cost; so boxes serve a disc finger only
     walls_kind = str(settings["walls"])
     tangent = walls_kind == "tangent" and isinstance(shape, EllipseShape)
+    # a polygon pushed by a disc: one box on the feature nearest the finger, re-posed by the
+    # backend when that feature changes (one box per edge let the finger touch two at once)
+    tangent_poly = walls_kind == "tangent" and not tangent and isinstance(finger, DiscFinger)
     boxes = walls_kind in ("boxes", "tangent") and not isinstance(finger, EllipseFinger)
-    boxes = boxes and not tangent
+    boxes = boxes and not tangent and not tangent_poly
     wall_ids: list[Any] = []
     tangent_box = None
     if tangent:
@@ -371,6 +378,11 @@ def build_model(
         X_BW = RigidTransform(
             RotationMatrix.MakeZRotation(0.5 * math.pi), [shape.a - 0.5 * WALL_THICKNESS, 0.0, 0.0]
         )
+        wall_ids.append(plant.RegisterCollisionGeometry(obj, X_BW, tangent_box, "wall_tangent", wall_props))
+    elif tangent_poly:
+        centre, heading, size = edge_box(outline[0], outline[1], WALL_HALF, WALL_THICKNESS)
+        tangent_box = Box(*(float(v) for v in size))  # edge 0's box until the first step
+        X_BW = RigidTransform(RotationMatrix.MakeZRotation(heading), centre)
         wall_ids.append(plant.RegisterCollisionGeometry(obj, X_BW, tangent_box, "wall_tangent", wall_props))
     elif boxes:
         if isinstance(shape, EllipseShape):
@@ -403,7 +415,7 @@ def build_model(
     else:
         wall_outline = engine_outline(shape, int(settings["ellipse_sides"]))
         wall_shape = Convex(str(prism_obj(tmpdir / "walls.obj", wall_outline, -WALL_HALF, WALL_HALF)))
-    if not boxes and not tangent:
+    if not boxes and not tangent and not tangent_poly:
         wall_ids.append(
             plant.RegisterCollisionGeometry(obj, RigidTransform(), wall_shape, "walls", wall_props)
         )
@@ -427,7 +439,7 @@ def build_model(
             # a sphere re-posed before every step so that its point nearest the tangent box is
             # the finger's contact point (point contact does not depend on its radius)
             fshape = Sphere(TANGENT_SPHERE_RADIUS)
-        elif isinstance(finger, DiscFinger) and (boxes or tangent):
+        elif isinstance(finger, DiscFinger) and (boxes or tangent or tangent_poly):
             # a sphere at wall height: its penetration of a box is Drake's closed form
             fshape = Sphere(float(finger.radius))
         elif isinstance(finger, DiscFinger):
@@ -459,6 +471,19 @@ def build_model(
     plant.Finalize()
     diagram = builder.Build()
     tangent_walls = None
+    if tangent_poly:
+        tangent_walls = TangentWalls(
+            scene_graph=scene_graph,
+            source_id=plant.get_source_id(),
+            box_id=wall_ids[0],
+            box=tangent_box,
+            a=0.0,
+            b=0.0,
+            finger_radius=float(finger.radius),
+            finger_axes=None,
+            finger_angle=float(finger.angle),
+            outline=np.asarray(outline, dtype=float),
+        )
     if tangent:
         disc = isinstance(finger, DiscFinger)
         tangent_walls = TangentWalls(

@@ -74,7 +74,9 @@ SETTINGS: tuple[Setting, ...] = (
         "refinement), 'boxes' (one thin box per edge, an ellipse's circumscribed ellipse_sides-gon; "
         "a disc finger is a sphere at wall height, whose penetration of a box is in closed form; "
         "an acute polygon vertex keeps a 1 um post; an ellipse finger always meets the convex prism) "
-        "or 'tangent' (a polygon: as 'boxes'; an ellipse: one box on its tangent plane at the "
+        "or 'tangent' (a polygon pushed by a disc: one box on the edge or vertex nearest the "
+        "finger, re-posed when that changes, so the finger never touches two edges' boxes at "
+        "once; an ellipse: one box on its tangent plane at the "
         "contact, re-posed before every step, and an ellipse finger a sphere re-posed so that it "
         "touches the box at the finger's contact point, so the box-sphere query gives the exact "
         "normal and depth)",

@@ -16,6 +16,15 @@ modelled as a sphere:
 
 Each box is ``(centre (3,) m, heading rad, size (3,) m)`` in the body frame: the box's local
 x along the edge, y its inward depth, z vertical.
+
+Drake sums the point pairs of every box the finger overlaps, so a finger pressed ``delta``
+into an edge within ``sqrt(2 r delta)`` of a vertex (finger radius ``r``) also overlaps the
+neighbouring edge's box at the vertex: a second pair whose normal leans towards that edge,
+where the rigid polygon has the edge's normal only (``reports/engines/drake-heldout``). So
+:func:`nearest_wall` gives the one box of the polygon's nearest feature to the finger centre
+(``walls = "tangent"``): the nearest edge's box, or at a vertex a box whose face is
+perpendicular to the vertex-to-centre direction; Drake's box-sphere query then returns the
+convex polygon's exact penetration depth and normal.
 """
 
 from __future__ import annotations
@@ -25,7 +34,14 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ellipse_boxes", "ellipse_tangent_polygon", "polygon_boxes", "vertex_posts"]
+__all__ = [
+    "edge_box",
+    "ellipse_boxes",
+    "ellipse_tangent_polygon",
+    "nearest_wall",
+    "polygon_boxes",
+    "vertex_posts",
+]
 
 Array = NDArray[np.float64]
 WallBox = tuple[Array, float, Array]
@@ -51,16 +67,45 @@ def polygon_boxes(outline: Array, half_height: float, thickness: float) -> list[
     alpha = _interior_angles(outline)
     cut = np.where(alpha < 0.5 * math.pi, thickness / np.tan(np.maximum(alpha, 1e-9)), 0.0)
     for k, (a, b) in enumerate(zip(outline, nxt, strict=True)):
-        e = b - a
-        length = float(np.hypot(*e))
-        t_hat = e / length
+        t_hat = (b - a) / float(np.hypot(*(b - a)))
         a2, b2 = a + cut[k] * t_hat, b - cut[(k + 1) % len(outline)] * t_hat
-        heading = math.atan2(e[1], e[0])
-        inward = np.array([-t_hat[1], t_hat[0]])  # CCW: the interior is to the left
-        centre = 0.5 * (a2 + b2) + 0.5 * thickness * inward
-        size = np.array([float(np.hypot(*(b2 - a2))), thickness, 2 * half_height])
-        boxes.append((np.array([centre[0], centre[1], 0.0]), heading, size))
+        boxes.append(edge_box(a2, b2, half_height, thickness))
     return boxes
+
+
+def edge_box(a: Array, b: Array, half_height: float, thickness: float) -> WallBox:
+    """The box whose outer face is the segment from ``a`` to ``b`` ((2,) m, CCW order),
+    ``thickness`` deep inward (to the left of a -> b) and ``2 half_height`` tall."""
+    e = b - a
+    length = float(np.hypot(*e))
+    t_hat = e / length
+    inward = np.array([-t_hat[1], t_hat[0]])  # CCW: the interior is to the left
+    centre = 0.5 * (a + b) + 0.5 * thickness * inward
+    size = np.array([length, thickness, 2 * half_height])
+    return np.array([centre[0], centre[1], 0.0]), math.atan2(e[1], e[0]), size
+
+
+def nearest_wall(
+    outline: Array, centre: Array, half_height: float, thickness: float, vertex_length: float
+) -> tuple[int, WallBox]:
+    """The one wall box of the convex CCW ``outline`` ((m, 2) m) for a finger centred at
+    ``centre`` ((2,) m, body frame, outside the outline): ``(k, box)`` with ``k`` the nearest
+    edge's index and ``box`` its :func:`edge_box` (no cut: it is the only box), or ``k = -1``
+    at a vertex (the nearest point is an end of its edge) and ``box`` ``vertex_length`` long,
+    centred on the vertex, its outer face perpendicular to the vertex-to-centre direction.
+    Either way the box's nearest point to ``centre`` is the polygon's, at the same distance."""
+    a = outline
+    e = np.roll(outline, -1, axis=0) - a
+    rel = centre - a
+    t = np.clip((rel * e).sum(1) / (e * e).sum(1), 0.0, 1.0)
+    gap = rel - t[:, None] * e
+    k = int(np.argmin((gap * gap).sum(1)))
+    if 0.0 < t[k] < 1.0:
+        return k, edge_box(a[k], a[k] + e[k], half_height, thickness)
+    vertex = a[k] + t[k] * e[k]
+    n = gap[k] / float(np.hypot(*gap[k]))
+    half = 0.5 * vertex_length * np.array([-n[1], n[0]])  # along the tangent, CCW
+    return -1, edge_box(vertex - half, vertex + half, half_height, thickness)
 
 
 def vertex_posts(outline: Array, radius: float) -> list[Array]:
