@@ -118,7 +118,7 @@ class _Stepper:
         tw = pm.tangent
         self.sg_ctx = None if tw is None else tw.scene_graph.GetMyMutableContextFromRoot(self.ctx)
         self.tangent_phi = math.nan  # the last contact normal's angle in the object frame, rad
-        self.wall_key: tuple[float, ...] = ()  # a polygon's wall box pose, as last placed
+        self.wall_key: tuple[float, ...] = ()  # a polygon's wall: (edge or -1, heading, x, y)
 
     def place_tangent(self) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
@@ -146,12 +146,15 @@ class _Stepper:
         centre = np.array([co * dx + so * dy, -so * dx + co * dy])  # finger centre, object frame
         if tw.outline is not None:  # a polygon: the box of the nearest edge or vertex
             from pushpose.engines.drake.settings import WALL_HALF
-            from pushpose.engines.drake.walls import nearest_wall
+            from pushpose.engines.drake.walls import nearest_wall, on_edge
 
-            box = nearest_wall(tw.outline, centre, WALL_HALF, WALL_THICKNESS, TANGENT_LENGTH)
-            p3, heading, size = box[1]
-            key = (float(heading), float(p3[0]), float(p3[1]))
-            if key != self.wall_key:  # an edge's box stays put while that edge is nearest
+            if self.wall_key and self.wall_key[0] >= 0 and on_edge(tw.outline, self.wall_key[0], centre):
+                return  # an edge's box stays put while that edge is nearest
+            edge, (p3, heading, size) = nearest_wall(
+                tw.outline, centre, WALL_HALF, WALL_THICKNESS, TANGENT_LENGTH
+            )
+            key = (edge, float(heading), float(p3[0]), float(p3[1]))
+            if key != self.wall_key:
                 X_BW = RigidTransform(RotationMatrix.MakeZRotation(heading), p3)
                 tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, Box(*size), X_BW)
                 self.wall_key = key

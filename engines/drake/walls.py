@@ -85,6 +85,19 @@ def edge_box(a: Array, b: Array, half_height: float, thickness: float) -> WallBo
     return np.array([centre[0], centre[1], 0.0]), math.atan2(e[1], e[0]), size
 
 
+def on_edge(outline: Array, k: int, centre: Array) -> bool:
+    """Whether edge ``k`` of the convex CCW ``outline`` ((m, 2) m) is still the nearest feature
+    to ``centre`` ((2,) m): ``centre`` is outside the edge's line and projects inside the edge
+    (the polygon lies behind that line, so the foot is its nearest point). Plain floats: it
+    runs before every step."""
+    ax, ay = float(outline[k, 0]), float(outline[k, 1])
+    m = len(outline)
+    ex, ey = float(outline[(k + 1) % m, 0]) - ax, float(outline[(k + 1) % m, 1]) - ay
+    rx, ry = float(centre[0]) - ax, float(centre[1]) - ay
+    along = rx * ex + ry * ey
+    return 0.0 < along < ex * ex + ey * ey and rx * ey - ry * ex > 0.0
+
+
 def nearest_wall(
     outline: Array, centre: Array, half_height: float, thickness: float, vertex_length: float
 ) -> tuple[int, WallBox]:

@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from trace import _value, sample_scenario
+from trace_push import _value, sample_scenario
 
 import pushpose
 from pushpose.engines.drake import backend as db

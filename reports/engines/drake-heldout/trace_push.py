@@ -4,7 +4,7 @@ Prints, at every output row where either is in contact (or every row with --all)
 analytic u, s and contact label, Drake's u, s, contact label, normal force, and du (deg), then
 max |du| and where it is reached. Settings as ``--set key=value`` (Drake backend settings).
 
-Run: .venv/bin/python reports/engines/drake-heldout/trace.py SCENARIO.toml SAMPLE
+Run: .venv/bin/python reports/engines/drake-heldout/trace_push.py SCENARIO.toml SAMPLE
        [--set key=value ...] [--every K] [--csv OUT.csv]
 """
 
