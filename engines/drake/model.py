@@ -153,7 +153,8 @@ class DrakeModel:
     ("spheres": ``obj_q`` starts its quaternion (w, x, y, z) and position, ``obj_v`` its
     angular then translational velocity); ``points`` (N, 2) m and ``weights`` (N,) the support
     points (for "hydroelastic" the base-triangle centroids and areas); ``wall_ids``
-    (the walls' geometries: one convex prism or ellipsoid, or one box per edge),
+    (the walls' geometries: one convex prism or ellipsoid, one box per edge, or the one box
+    ``walls = "tangent"`` re-poses),
     ``finger_id`` the geometry ids; ``actuation`` the constant actuation vector (may be empty).
     """
 
