@@ -29,7 +29,8 @@ class BulletSimulator(EngineSimulator):
             "default",
             {},
             "feet on x, y, z slides, cone friction, Radon 7-point feet (N <= 63: 63 on a "
-            "triangle on two multibodies tied by gears; polar rule on an ellipse), dt = 1 ms",
+            "triangle on two multibodies tied by gears; polar rule and flat walls on an "
+            "ellipse), dt = 1 ms",
         ),
         (
             "best",
@@ -62,11 +63,19 @@ class BulletSimulator(EngineSimulator):
         else:
             feet = "Bullet feet on z slides only (MuJoCo's construction; biased friction direction)"
         rule = "Radon 7-point" if st["quadrature"] == "radon" else "3-point Gauss"
-        return f"{feet}, {cone} friction, {rule} support, N <= {st['support_points']}, dt = {st['dt']:g} s"
+        walls = "" if st["walls"] == "auto" else f", {st['walls']} walls"
+        n = st["support_points"]
+        return f"{feet}, {cone} friction, {rule} support, N <= {n}{walls}, dt = {st['dt']:g} s"
 
-    def unsupported(self, scenario: Scenario) -> str | None:
+    def unsupported(self, scenario: Scenario) -> str | tuple[str, str] | None:
         if scenario.finger.shape != "disc":
             return "the bullet backend models disc fingers only"
+        st = self.settings_for(scenario)
+        if st["support"] == "box" and st["walls"] == "flat":
+            return (
+                f"backends.{self.name}.walls",
+                "walls = 'flat' needs the feet: the 'box' recipe stands its walls on the floor",
+            )
         return None
 
     @classmethod

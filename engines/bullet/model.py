@@ -16,6 +16,9 @@
   every body's hinge link carries the object's remaining mass and inertia in proportion
   to its feet (a light hinge between the feet and the gear leaves the solver a chain of
   light links, and the friction far off Coulomb's).
+  The walls' hull is a prism of half-height 5 mm about the finger centre's plane, or for
+  an ellipse by default nearly flat (``walls``, :func:`walls_kind`): Bullet's GJK between
+  the finger's sphere and a prism of many vertices misplaces the normal by degrees.
 * ``"box"``: one free rigid body, the prism of the outline standing on the floor, Bullet's
   default pyramid friction (the naive recipe).
 * The finger is a fixed-base multibody of two heavy links on x and y slides, the second a
@@ -40,14 +43,14 @@ from numpy.typing import NDArray
 
 from pushpose.engines.support import engine_outline
 from pushpose.errors import BackendError
-from pushpose.geometry import DiscFinger, ObjectShape
+from pushpose.geometry import DiscFinger, EllipseShape, ObjectShape
 from pushpose.pressure import SupportPressure
 
 from ._pybullet import pb
-from .settings import BODY_Z, MAX_BODIES, MAX_LINKS, SUPPORT_RADIUS, TINY_MASS, WALL_HALF
+from .settings import BODY_Z, FLAT_HALF, MAX_BODIES, MAX_LINKS, SUPPORT_RADIUS, TINY_MASS, WALL_HALF
 from .support import bullet_support
 
-__all__ = ["BulletModel", "FeetBody", "build_world", "feet_per_body"]
+__all__ = ["BulletModel", "FeetBody", "build_world", "feet_per_body", "walls_kind"]
 
 Array = NDArray[np.float64]
 _Q = [0.0, 0.0, 0.0, 1.0]
@@ -129,7 +132,17 @@ def _multibody(
     )
 
 
+def walls_kind(shape: ObjectShape, settings: Mapping[str, Any]) -> str:
+    """The walls the feet recipes build for ``shape``, ``"flat"`` or ``"prism"`` (the
+    ``walls`` setting, ``"auto"`` resolved: flat for an ellipse, a prism for a polygon)."""
+    kind = str(settings["walls"])
+    if kind == "auto":
+        return "flat" if isinstance(shape, EllipseShape) else "prism"
+    return kind
+
+
 def _walls_shape(cid: int, shape: ObjectShape, half: float, sides: int) -> int:
+    """The convex hull of the outline's prism of half-height ``half`` (m) about the frame."""
     outline = engine_outline(shape, sides)
     verts = [[float(p[0]), float(p[1]), z] for z in (-half, half) for p in outline]
     return pb.createCollisionShape(pb.GEOM_MESH, vertices=verts, physicsClientId=cid)
@@ -232,7 +245,8 @@ def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> 
     else:
         mf = mass * weights * (1.0 - 1e-3)  # the object link keeps a little mass
         chain = 0.0
-    walls = _walls_shape(cid, shape, WALL_HALF, int(settings["ellipse_sides"]))
+    half = FLAT_HALF if walls_kind(shape, settings) == "flat" else WALL_HALF
+    walls = _walls_shape(cid, shape, half, int(settings["ellipse_sides"]))
     sphere = pb.createCollisionShape(pb.GEOM_SPHERE, radius=SUPPORT_RADIUS, physicsClientId=cid)
     m_feet = mf + chain
     m_chains = 2 * n_bodies * TINY_MASS  # every body's x and y links

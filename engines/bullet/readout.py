@@ -2,8 +2,8 @@
 
 u and s are read at the engine's poses from the true shape's boundary point nearest the
 finger centre (as the pymunk backend does for ellipses): the engine's walls are a convex
-hull (an ellipse's is a 128-gon) whose facets would quantise the contact normal. The
-contact exists while Bullet reports a finger-wall contact point with a positive normal
+hull (an ellipse's an inscribed ``ellipse_sides``-gon) whose facets would quantise the
+contact normal. The contact exists while Bullet reports a finger-wall contact point with a positive normal
 force in the step just taken, or the true gap is within ``contact_gap``. The normal force
 (N) is the sum over Bullet's finger-wall contact points of the last step; the tangential
 force (N, on the object along the finger tangent z x n) the sum of their friction forces.

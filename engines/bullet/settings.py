@@ -5,12 +5,24 @@ from __future__ import annotations
 from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, VERTEX_TOLERANCE
 from pushpose.simulator import Setting
 
-__all__ = ["BODY_Z", "MAX_BODIES", "MAX_LINKS", "SETTINGS", "SUPPORT_RADIUS", "TINY_MASS", "WALL_HALF"]
+__all__ = [
+    "BODY_Z",
+    "FLAT_HALF",
+    "MAX_BODIES",
+    "MAX_LINKS",
+    "SETTINGS",
+    "SUPPORT_RADIUS",
+    "TINY_MASS",
+    "WALL_HALF",
+]
 
 #: Height (m) of the object's frame above the floor; the walls extend WALL_HALF about it
 #: and the finger sphere is centred at it. Heights do not enter the planar dynamics.
 BODY_Z = 0.02
 WALL_HALF = 0.005
+#: Half-height (m) of the flat walls (``walls = "flat"``): the outline's hull nearly in the
+#: plane of the finger centre, where Bullet's sphere-hull GJK is most accurate.
+FLAT_HALF = 1e-5
 #: Radius of a support sphere, m (it only sets where the floor contact is).
 SUPPORT_RADIUS = 1e-3
 #: Mass of the massless-in-principle links of the joint chains (x and y slides), kg.
@@ -101,6 +113,18 @@ SETTINGS: tuple[Setting, ...] = (
         "(128 facets put the contact normal off near the ends: 0.59 deg against 0.26 deg "
         "on disc-ellipse sample 4, reports/engines/bullet_error_split.txt)",
         minimum=8,
+    ),
+    Setting(
+        "walls",
+        "auto",
+        "",
+        "the height of the object's walls, a convex hull of the outline: 'prism' (half-height "
+        "5 mm about the finger centre), 'flat' (half-height 10 um: Bullet's sphere-hull GJK "
+        "then works in the plane; on disc-ellipse's 512-gon its normal is off by at most "
+        "1.03 deg instead of 3.49 deg, and disc-ellipse sample 5 goes from 0.695 to 0.085 deg) "
+        "or 'auto' (flat for an ellipse, prism for a polygon, whose few vertices GJK handles "
+        "at either height); reports/engines/bullet-ellipse/; the 'box' recipe is a prism",
+        choices=("auto", "prism", "flat"),
     ),
     Setting(
         "collision_margin",
