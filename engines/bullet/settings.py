@@ -110,8 +110,8 @@ SETTINGS: tuple[Setting, ...] = (
         512,
         "",
         "sides of the inscribed polygon (equal parameter steps) that is an ellipse's walls "
-        "(128 facets put the contact normal off near the ends: 0.59 deg against 0.26 deg "
-        "on disc-ellipse sample 4, reports/engines/bullet_error_split.txt)",
+        "(with prism walls, 128 facets put the normal off near the ends: 0.59 deg against 0.26 "
+        "deg on disc-ellipse sample 4, reports/engines/bullet_error_split.txt)",
         minimum=8,
     ),
     Setting(
