@@ -49,6 +49,7 @@ from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.sensing import POSE_TOLERANCE_DEG, POSE_TOLERANCE_M, pose_distance
 from pushpose.analytic.table import SenseTable, table_for
 from pushpose.analytic.trace_frontier import FRONTIER_SCREEN, MAX_FRONTIERS, bracket_frontier, frontier_pairs
+from pushpose.analytic.trace_polish import polish_joint
 from pushpose.errors import ScenarioError
 from pushpose.geometry import PolygonShape
 from pushpose.scenario import Scenario
@@ -807,8 +808,6 @@ def sense_trace(
 ESTIMABLE = {"mu": "plane.mu", "contact.mu": "contact.mu"}
 #: spacing of the table nodes over the friction coefficient
 PARAM_STEP = 0.02
-#: the step of the central difference for du/dp on direct pushes
-FD_STEP_PARAM = 1e-5
 
 
 def parse_estimate(spec: str, scenario: Scenario) -> tuple[str, float, float]:
@@ -932,47 +931,6 @@ def _refine_joint_table(
     return float(x[0]), float(x[1]), best
 
 
-def _direct_joint(scenario: Scenario, key: str, times, u_read, s, p, sbounds, pbounds, settings, iters=3):
-    """Gauss-Newton over (s0, p) on direct pushes: (s0, p, RSS, J (k, 2) at the result,
-    pushes, u (k,))."""
-    grid = times if times[0] == 0.0 else np.concatenate([[0.0], times])
-    off = 0 if times[0] == 0.0 else 1
-    pushes = 0
-    best = None
-    for _ in range(iters):
-        hp = FD_STEP_PARAM
-        pa, pb = max(p - hp, pbounds[0]), min(p + hp, pbounds[1])
-        sa, sb = max(s - FD_STEP, sbounds[0]), min(s + FD_STEP, sbounds[1])
-        m0 = build_model(scenario.replace_value(key, p))
-        U0 = push_many(m0, np.array([s, sa, sb]), grid, threads=1, **settings).u[:, off:]
-        Ua = push_many(
-            build_model(scenario.replace_value(key, pa)), np.array([s]), grid, threads=1, **settings
-        ).u[0, off:]
-        Ub = push_many(
-            build_model(scenario.replace_value(key, pb)), np.array([s]), grid, threads=1, **settings
-        ).u[0, off:]
-        pushes += 5
-        if not np.all(np.isfinite(U0[0])):
-            break
-        r = U0[0] - u_read
-        rss = float(r @ r)
-        J = np.stack([(U0[2] - U0[1]) / (sb - sa), (Ub - Ua) / (pb - pa)], axis=1)
-        if best is not None and rss > best[2]:
-            break
-        best = (s, p, rss, J, U0[0])
-        if not np.all(np.isfinite(J)):
-            break
-        step = _bounded_step(J, r, (s, p), (sbounds, pbounds))
-        s_new = min(max(s + step[0], sbounds[0]), sbounds[1])
-        p_new = min(max(p + step[1], pbounds[0]), pbounds[1])
-        if abs(s_new - s) < 1e-11 and abs(p_new - p) < 1e-10:
-            break
-        s, p = s_new, p_new
-    if best is None:
-        return s, p, math.inf, None, pushes, None
-    return (*best[:4], pushes, best[4])
-
-
 def sense_trace_joint(
     scenario: Scenario,
     times: Sequence[float] | np.ndarray,
@@ -988,7 +946,8 @@ def sense_trace_joint(
 
     The likelihood is evaluated on the tables over (p nodes x s0 grid), every 2-D local
     maximum is refined on their tensor cubic and, if the likelihood-ratio test might keep
-    it, by Gauss-Newton on direct pushes; the covariance of (s0, p) is
+    it, by a bounded Levenberg-Marquardt polish of the exact likelihood on direct pushes
+    (:func:`pushpose.analytic.trace_polish.polish_joint`); the covariance of (s0, p) is
     sigma^2 (J^T J)^-1. Each candidate's ``extra`` holds the estimate and its ``_std``."""
     settings = dict(settings or {})
     if len(estimate) != 1:
@@ -1052,10 +1011,10 @@ def sense_trace_joint(
     recheck = (firsts + rest)[:MAX_RECHECK]
     exact, pushes = [], 0
     for _rss, s, p, sb in recheck:
-        s2, p2, rss, J, npush, ud = _direct_joint(scenario, key, t, ur, s, p, sb, (lo, hi), settings)
-        pushes += npush
-        if math.isfinite(rss):
-            exact.append((rss, s2, p2, J, ud))
+        fit = polish_joint(scenario, key, t, ur, sig, s, p, sb, (lo, hi), settings)
+        pushes += fit.pushes
+        if math.isfinite(fit.rss):
+            exact.append((fit.rss, fit.s0, fit.p, fit.jac, fit.u))
     if not exact:
         return TraceResult("none", (), sig_ext, k, math.inf, limit, len(cand), pushes)
     merged = _merge_poses(model, exact)

@@ -68,6 +68,7 @@ from pushpose.analytic.trace import (
     log_likelihood,
     lr_threshold,
 )
+from pushpose.analytic.trace_polish import polish_joint
 from pushpose.atomic import atomic_write, atomic_write_bytes, atomic_write_text, output_folder
 from pushpose.geometry import PolygonShape
 from pushpose.scenario import Scenario
@@ -830,13 +831,39 @@ def _lr_section(summ: pd.DataFrame, keys: list[str]) -> list[str]:
     )
 
 
+#: the joint ideal observer refines every grid optimum within this much (2 delta log L) of
+#: the best grid value: a grid point can sit up to half a cell off its optimum, which for
+#: the narrowest basins of the support-friction study (s0_std 0.04 mm against a 0.2 mm
+#: grid, on a ridge running diagonally in (s0, mu)) cost up to 24 on the traces where the
+#: grid and the trace sensing disagreed; the largest gain measured is in the summary
+IDEAL_REFINE_MARGIN = 50.0
+#: the joint ideal observer's s0 spacing (m)
+IDEAL_JOINT_SPACING_M = 2e-4
+
+
 class IdealObserverJoint:
     """The oracle with friction unknown: the exact log-likelihood on a dense grid of
     (p, s0) (``p_values`` (J,) of the scenario key ``key``; s0 every ``spacing`` m), the
     same tests (2-D grid optima, likelihood ratio at 99 %, goodness of fit at 99.9 % with
-    k - 2 degrees of freedom)."""
+    k - 2 degrees of freedom).
 
-    def __init__(self, sc: Scenario, key: str, p_values, times, spacing: float = 2e-4):
+    With ``refine`` (the default) every grid optimum within :data:`IDEAL_REFINE_MARGIN` of
+    the best grid value is refined by a continuous maximisation of the exact likelihood
+    (:func:`pushpose.analytic.trace_polish.polish_joint`, direct pushes, within its polygon
+    edge and the range of p) before the tests, so that a basin narrower than the grid is
+    judged at its maximum, not at the nearest grid point."""
+
+    def __init__(
+        self,
+        sc: Scenario,
+        key: str,
+        p_values,
+        times,
+        spacing: float = IDEAL_JOINT_SPACING_M,
+        *,
+        refine: bool = True,
+    ):
+        self.sc, self.key, self.refine = sc, key, refine
         self.p = np.asarray(p_values, dtype=float)
         self.times = np.asarray(times, dtype=float)
         models = [build_model(sc.replace_value(key, float(v))) for v in self.p]
@@ -847,27 +874,62 @@ class IdealObserverJoint:
         b = push_many(self.model, self.s0, np.array([0.0]))
         self.poses = np.column_stack([b.x[:, 0], b.y[:, 0], np.degrees(b.theta[:, 0])])
 
+    def _pose(self, s0: float) -> tuple[float, float, float]:
+        x, y, th = build_model(self.sc, s0=s0).pose0
+        return (float(x), float(y), math.degrees(th))
+
     def observe(self, u_deg: np.ndarray, sigma_deg: float) -> dict[str, Any]:
+        """Status, candidates (poses), their ``p`` and ``s0``, and ``gain``: the largest
+        rise in 2 log L the refinement gave a grid optimum (0 without refinement)."""
+        from pushpose.analytic.trace import _piece_bounds
+
         k = len(u_deg)
         sigma = math.radians(sigma_deg)
-        ll = np.stack([log_likelihood(Uj[:, :k], np.radians(u_deg), sigma) for Uj in self.U])
+        u_rad = np.radians(u_deg)
+        ll = np.stack([log_likelihood(Uj[:, :k], u_rad, sigma) for Uj in self.U])
         cand = []
         for j in range(len(self.p)):
             for i in grid_optima(ll[j], self.piece):
                 up = ll[j + 1, i] if j + 1 < len(self.p) else -np.inf
                 dn = ll[j - 1, i] if j > 0 else -np.inf
                 if ll[j, i] >= up and ll[j, i] > dn:
-                    cand.append((float(ll[j, i]), j, int(i)))
+                    cand.append((float(ll[j, i]), float(self.p[j]), float(self.s0[i]), tuple(self.poses[i])))
         if not cand:
-            return {"status": "none", "candidates": [], "p": []}
-        cand.sort(reverse=True)
+            return {"status": "none", "candidates": [], "p": [], "s0": [], "gain": 0.0}
+        cand.sort(key=lambda c: -c[0])
+        gain = 0.0
+        if self.refine:
+            const = k * math.log(sigma * math.sqrt(2 * math.pi))
+            best_grid = cand[0][0]
+            refined = []
+            for c in cand:
+                if 2 * (best_grid - c[0]) > lr_threshold() + IDEAL_REFINE_MARGIN:
+                    refined.append(c)
+                    continue
+                pid = int(self.piece[np.flatnonzero(self.s0 == c[2])[0]])
+                fit = polish_joint(
+                    self.sc,
+                    self.key,
+                    self.times[:k],
+                    u_rad,
+                    sigma,
+                    c[2],
+                    c[1],
+                    _piece_bounds(self.model, pid),
+                    (float(self.p[0]), float(self.p[-1])),
+                )
+                ll_fit = -0.5 * fit.rss / sigma**2 - const
+                if ll_fit > c[0]:
+                    gain = max(gain, 2 * (ll_fit - c[0]))
+                    refined.append((ll_fit, fit.p, fit.s0, self._pose(fit.s0)))
+                else:
+                    refined.append(c)
+            cand = sorted(refined, key=lambda c: -c[0])
         sym = self.model.shape.symmetry_order()
-        merged: list[tuple[float, int, int]] = []
+        merged: list[tuple] = []
         for c in cand:
-            pc = tuple(self.poses[c[2]])
             if not any(
-                pose_distance(pc, tuple(self.poses[m[2]]), sym)[0] <= 5e-4
-                and pose_distance(pc, tuple(self.poses[m[2]]), sym)[1] <= 0.5
+                pose_distance(c[3], m[3], sym)[0] <= 5e-4 and pose_distance(c[3], m[3], sym)[1] <= 0.5
                 for m in merged
             ):
                 merged.append(c)
@@ -880,8 +942,11 @@ class IdealObserverJoint:
             status = "unique" if len(keep) == 1 else "ambiguous"
         return {
             "status": status,
-            "candidates": [tuple(self.poses[m[2]]) for m in keep],
-            "p": [float(self.p[m[1]]) for m in keep],
+            "candidates": [m[3] for m in keep],
+            "p": [m[1] for m in keep],
+            "s0": [m[2] for m in keep],
+            "ll_best": best[0],
+            "gain": gain,
         }
 
 
@@ -912,13 +977,15 @@ def run_mu_study(
     seed: int = 0,
     backends: Sequence[str] = ("analytic",),
     ideal_step: float | None = None,
+    ideal_spacing: float = IDEAL_JOINT_SPACING_M,
     cache: str | Path | None = None,
 ) -> pd.DataFrame:
     """Friction unknown (``name``: ``mu`` the support's, on the Figure 5 triangle, or
     ``contact.mu`` the finger's, on its finger-friction variant; :data:`FRICTION_STUDIES`)
     in ``mu_range``, analytic data, each sample's true value drawn uniformly in the range;
     joint trace sensing (:func:`pushpose.analytic.trace.sense_trace_joint`) against
-    :class:`IdealObserverJoint` (s0 every 0.2 mm). With engine ``backends`` the traces are
+    :class:`IdealObserverJoint` (s0 every ``ideal_spacing`` m, each grid optimum refined).
+    With engine ``backends`` the traces are
     the engines' pushes at the drawn coefficient (cached in ``cache``, default OUT/pushes),
     and the files are STEM_BACKEND[_BACKEND].csv / _summary.md. Writes STEM.csv and
     STEM_summary.md."""
@@ -942,7 +1009,9 @@ def run_mu_study(
     times = output_times(base)
     lo, hi = mu_range or rng_default
     tables = param_tables(base, key, lo, hi)
-    ideal = IdealObserverJoint(base, key, np.round(np.arange(lo, hi + 1e-9, step), 10), times)
+    ideal = IdealObserverJoint(
+        base, key, np.round(np.arange(lo, hi + 1e-9, step), 10), times, spacing=ideal_spacing
+    )
     rng = np.random.default_rng(seed)
     mus = rng.uniform(lo, hi, len(values))
     rows = []
@@ -1000,6 +1069,9 @@ def run_mu_study(
                     obs["status"], obs["candidates"], truth, 1
                 )
                 row["ideal_mu"] = obs["p"][0] if obs["p"] else math.nan
+                row["ideal_s0"] = obs["s0"][0] if obs["s0"] else math.nan
+                row["ideal_ll"] = obs.get("ll_best", math.nan)
+                row["ideal_gain"] = obs["gain"]
                 rows.append(row)
     df = pd.DataFrame(rows)
     atomic_write_text(out / f"{stem}.csv", df.to_csv(index=False, float_format="%.9g"))
@@ -1007,7 +1079,9 @@ def run_mu_study(
         [
             f"python -m pushpose.studies.trace_study --part {name}",
             *(f"--backend {b}" for b in backends if engines),
-            f"--samples {samples} --reps {reps} --ideal-step {step:g} --out reports/trace",
+            f"--samples {samples} --reps {reps} --ideal-step {step:g}",
+            *([f"--ideal-spacing {ideal_spacing:g}"] if ideal_spacing != IDEAL_JOINT_SPACING_M else []),
+            "--out reports/trace",
         ]
     )
     lines = [
@@ -1016,7 +1090,11 @@ def run_mu_study(
         f"Written by `{cmd}` at commit `{commit}` (wall time {time.perf_counter() - t0:.0f} s). {scen}, "
         f"{len(values)} starts from its sweep, true {name} uniform in [{lo:g}, {hi:g}], {reps} noise draws.",
         f"Data: {', '.join(backends)} pushes (read up to the loss of contact).",
-        f"Ideal observer: the exact likelihood on {name} every {step:g} x s0 every 0.2 mm, same tests.",
+        f"Ideal observer: the exact likelihood on {name} every {step:g} x s0 every "
+        f"{1e3 * ideal_spacing:g} mm, every grid optimum within {IDEAL_REFINE_MARGIN:g} "
+        "(2 delta log L) of the best refined by a continuous "
+        "maximisation of the exact likelihood (direct pushes), same tests. Largest rise in 2 log L the "
+        f"refinement gave a grid optimum: {df['ideal_gain'].max():.2f}.",
         "",
         "| backend | sigma_deg | method | traces | success | ambiguous | wrong | none | success_all "
         "| wrong_all | ambiguous_true_found | success_where_ideal_success |",
@@ -1056,19 +1134,22 @@ def run_mu_study(
         f"Calibration of {name}_std over every unique answer (right or not): answers with an infinite std "
         "(a flat likelihood in the coefficient, e.g. a finger that sticks) are counted apart; "
         "z = error / std. "
-        "Global search: answers whose log-likelihood is below the true (s0, coefficient)'s by more than 0.5.",
+        "Global search: answers whose log-likelihood is below the true (s0, coefficient)'s by more than 0.5 "
+        "(search misses), and below the ideal observer's refined best by more than 0.5 (below ideal).",
         "",
-        "| backend | sigma_deg | unique | flat | within 2 std | median abs z | search misses (all traces) |",
-        "|---|---|---|---|---|---|---|",
+        "| backend | sigma_deg | unique | flat | within 2 std | median abs z | search misses (all traces) "
+        "| below ideal (all traces) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for (backend, sigma), g in df.groupby(["backend", "sigma_deg"], sort=False):
         un = g[g["trace_outcome"].isin(["success", "wrong"])]
         fin = un[np.isfinite(un["trace_mu_std"])]
         z = ((fin["trace_mu"] - fin["mu"]) / fin["trace_mu_std"]).abs()
         miss = int(((g["truth_ll"] - g["trace_ll"]) > 0.5).sum())
+        below = int(((g["ideal_ll"] - g["trace_ll"]) > 0.5).sum())
         lines.append(
             f"| {backend} | {sigma:g} | {len(un)} | {len(un) - len(fin)} | {(z <= 2).mean():.3f} "
-            f"| {z.median():.3f} | {miss} |"
+            f"| {z.median():.3f} | {miss} | {below} |"
         )
     atomic_write_text(out / f"{stem}_summary.md", "\n".join(lines) + "\n")
     return df
@@ -1319,6 +1400,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="mu, contact.mu: the ideal observer's step in the coefficient",
     )
+    p.add_argument(
+        "--ideal-spacing",
+        type=float,
+        default=IDEAL_JOINT_SPACING_M,
+        help="mu, contact.mu: the ideal observer's s0 spacing (m)",
+    )
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
     p.add_argument(
         "--part",
@@ -1353,6 +1440,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             samples=args.samples,
             backends=backends,
             ideal_step=args.ideal_step,
+            ideal_spacing=args.ideal_spacing,
             cache=args.cache,
         )
         stem = FRICTION_STUDIES[args.part][5]
