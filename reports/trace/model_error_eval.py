@@ -176,23 +176,6 @@ def main() -> None:
                         f"| {counts['ambiguous']} | {counts['wrong']} | {counts['none']} "
                         f"| {within / unique if unique else math.nan:.3f} of {unique} |"
                     )
-    # the wrong unique answers on MuJoCo data at sigma 0.5 deg, without and with the term
-    for tau, kind in ((0.0, "lin"), (0.1, "lin"), (0.1, "quad")):
-        print(f"\nwrong unique answers, mujoco, sigma 0.5 deg, tau {tau:g} deg ({kind if tau else '-'}):")
-        for s0, tr in zip(values, data["mujoco"], strict=True):
-            x, y, th = build_model(base, s0=s0).pose0
-            truth = (float(x), float(y), math.degrees(th))
-            for rep in range(REPS):
-                if tr.status != "ok" or not len(tr.t):
-                    continue
-                u = noisy(tr.u, 0.5, 0, base.name, f"{s0:.9f}", "mujoco", rep, f"{T:g}")
-                status, poses, keep = obs.observe(u, 0.5, tau, basis(tr.t, T, kind))
-                if _outcome(status, poses, truth, 1)[0] == "wrong":
-                    err, std = keep[0][1] - s0, keep[0][2]
-                    print(
-                        f"    s0 {s0:.6f} rep {rep}: error {1e3 * err:+.2f} mm, s0_std {1e3 * std:.2f} mm, "
-                        f"z {abs(err) / std:.2f}"
-                    )
     print(f"\nwall {time.perf_counter() - t0:.0f} s")
 
 
