@@ -1,5 +1,7 @@
 """Resolution check of the joint ideal observer behind ``trace_study --part mu`` (run after
-it, on its ``reports/trace/mu.csv``): every trace of the study is observed again by the
+it, on its ``reports/trace/mu.csv``): a subset of the study's traces (every trace where the
+trace sensing's outcome differs from the ideal observer's, and every fourth row of mu.csv;
+the whole study would cost about 10 minutes of CPU more) is observed again by the
 ideal observer at half its s0 spacing (0.1 mm instead of 0.2 mm; mu every 0.01 both, each
 grid optimum refined by the continuous maximisation of the exact likelihood), and the
 answers are compared with the study's: status, outcome (success / wrong / ambiguous and
@@ -37,6 +39,8 @@ tri = _load("figure5-triangle")
 base = replace(tri, sweep=None)
 times = output_times(base)
 d = pd.read_csv("reports/trace/mu.csv")
+differ = d["trace_outcome"] != d["ideal_outcome"]
+d = d[differ | (np.arange(len(d)) % 4 == 0)]
 ideal = IdealObserverJoint(
     base, "plane.mu", np.round(np.arange(0.2, 0.4 + 1e-9, 0.01), 10), times, spacing=SPACING
 )
@@ -63,6 +67,7 @@ for r in d.itertuples():
     )
 c = pd.DataFrame(rows)
 print(f"commit {commit}; ideal observer s0 every 0.2 mm (reports/trace/mu.csv) against 0.1 mm, refined both")
+print(f"{len(d)} traces: {int(differ.sum())} where trace and ideal outcomes differ, or a row number divisible by 4")
 for sigma, g in c.groupby("sigma_deg"):
     same = (g.outcome_02 == g.outcome_01) & ((g.outcome_02 != "ambiguous") | (g.found_02 == g.found_01))
     n02, n01 = int((g.outcome_02 == "success").sum()), int((g.outcome_01 == "success").sum())
