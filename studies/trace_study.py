@@ -832,10 +832,11 @@ def _lr_section(summ: pd.DataFrame, keys: list[str]) -> list[str]:
 
 
 #: the joint ideal observer refines every grid optimum within this much (2 delta log L) of
-#: the best grid value: a grid point can sit up to half a cell off its optimum, which for
-#: the narrowest basins of the support-friction study (s0_std 0.04 mm against a 0.2 mm
-#: grid, on a ridge running diagonally in (s0, mu)) cost up to 24 on the traces where the
-#: grid and the trace sensing disagreed; the largest gain measured is in the summary
+#: the best grid value: a grid point can sit up to half a cell off its optimum, which costs
+#: about (h / 2 s0_std)^2, more on a ridge running diagonally in (s0, mu). The largest rise
+#: the refinement gave is written in the summary (``reports/trace/mu_summary.md``); where it
+#: is near or above this margin, resolution is checked by rerunning the observer on a finer
+#: grid (``reports/trace/mu_ideal_convergence.py``)
 IDEAL_REFINE_MARGIN = 50.0
 #: the joint ideal observer's s0 spacing (m)
 IDEAL_JOINT_SPACING_M = 2e-4
