@@ -67,7 +67,10 @@ for r in d.itertuples():
     )
 c = pd.DataFrame(rows)
 print(f"commit {commit}; ideal observer s0 every 0.2 mm (reports/trace/mu.csv) against 0.1 mm, refined both")
-print(f"{len(d)} traces: {int(differ.sum())} where trace and ideal outcomes differ, or a row number divisible by 4")
+print(
+    f"{len(d)} traces: {int(differ.sum())} where trace and ideal outcomes differ, "
+    "or a row number divisible by 4"
+)
 for sigma, g in c.groupby("sigma_deg"):
     same = (g.outcome_02 == g.outcome_01) & ((g.outcome_02 != "ambiguous") | (g.found_02 == g.found_01))
     n02, n01 = int((g.outcome_02 == "success").sum()), int((g.outcome_01 == "success").sum())
