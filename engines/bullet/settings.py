@@ -10,7 +10,13 @@ __all__ = ["BODY_Z", "MAX_BODIES", "MAX_LINKS", "SETTINGS", "SUPPORT_RADIUS", "T
 #: Height (m) of the object's frame above the floor; the walls extend WALL_HALF about it
 #: and the finger sphere is centred at it. Heights do not enter the planar dynamics.
 BODY_Z = 0.02
-WALL_HALF = 0.005
+#: Half height of the walls, m. Thin on purpose: GJK puts the sphere's contact point on a
+#: wall up to tens of um off the sphere's height (65 um on a 512-gon, so a normal tilted
+#: 0.4 deg), and the contact's second friction row, Bullet's tangent x normal, is then
+#: not vertical: its in-plane part, along the normal, takes the cone's share and the
+#: in-plane finger friction fell to a tenth of mu f_n. Walls 2 um high keep the tilt
+#: below 1e-4 (reports/engines/bullet-heldout/README.md).
+WALL_HALF = 1e-6
 #: Radius of a support sphere, m (it only sets where the floor contact is).
 SUPPORT_RADIUS = 1e-3
 #: Mass of the massless-in-principle links of the joint chains (x and y slides), kg.
@@ -38,7 +44,7 @@ SETTINGS: tuple[Setting, ...] = (
         "support_points",
         63,
         "",
-        "requested number of support points (at most this many: 7 k^2 per fan triangle of a "
+        "requested number of support points (at most this many: 7 k_i^2 on fan triangle i of a "
         "polygon with 'radon', 3 k^2 with 'gauss', at least one sub-triangle each; the "
         "actual N is in meta['support_points']; above 41 with 'feet' (125 with 'feet_z') "
         "the feet go on several multibodies whose planar joints follow the object's by gear "
@@ -49,7 +55,7 @@ SETTINGS: tuple[Setting, ...] = (
         "quadrature",
         "radon",
         "",
-        "the feet's support rule: 'radon' (Radon's degree-5 7-point rule on k^2 sub-triangles "
+        "the feet's support rule: 'radon' (Radon's degree-5 7-point rule on k_i^2 sub-triangles "
         "of the fan from vertex 0; an ellipse a polar Gauss-Jacobi x equal-angle rule) or "
         "'gauss' (the earlier 3-point Gauss rule on the fan about the centroid; midpoint "
         "cells on an ellipse)",

@@ -7,8 +7,9 @@ its feet agrees with the analytic model on the same points to a few hundredths o
 degree, so the quadrature's error is the backend's (``reports/engines/bullet_error_split.txt``).
 
 * ``"radon"`` (default, :func:`radon_support`): a polygon is cut into the fan of triangles
-  from vertex 0, each into k^2 congruent sub-triangles (k the largest that fits the
-  requested n), each carrying Radon's 7-point rule (exact for polynomials of degree 5,
+  from vertex 0, triangle i into k_i^2 congruent sub-triangles (the levels k_i of
+  :func:`fan_levels`: the largest cells refined first within the requested n), each
+  carrying Radon's 7-point rule (exact for polynomials of degree 5,
   positive weights, all points inside). An ellipse gets :func:`polar_support`, the affine
   image of a polar rule on the unit disc: Gauss-Jacobi nodes in r (weight r, exact to
   degree 2 n_r - 1) times n_phi equally spaced angles (exact for trigonometric degree
@@ -32,7 +33,7 @@ from numpy.typing import NDArray
 from pushpose.engines.support import support_points
 from pushpose.geometry import EllipseShape, ObjectShape, PolygonShape
 
-__all__ = ["RADON7", "bullet_support", "gauss_support", "polar_support", "radon_support"]
+__all__ = ["RADON7", "bullet_support", "fan_levels", "gauss_support", "polar_support", "radon_support"]
 
 Array = NDArray[np.float64]
 
@@ -82,19 +83,37 @@ def _sub_triangles(a: Array, b: Array, c: Array, k: int):
                 yield np.array([a + (ii / k) * (b - a) + (jj / k) * (c - a) for ii, jj in tri])
 
 
+def fan_levels(areas: Array, cells: int) -> list[int]:
+    """Subdivision levels k_i (one per fan triangle of ``areas`` (T,), m^2) with
+    sum k_i^2 <= ``cells`` (at least 1 each): starting from k_i = 1, the triangle with the
+    largest sub-triangle (area_i / k_i^2) whose next level fits is refined, until none fits.
+    This keeps the coarsest cell as small as the budget allows; a triangle's or a
+    quadrilateral's levels are the uniform k of the largest 7 k^2 T <= 7 cells."""
+    k = [1] * len(areas)
+    while True:
+        used = sum(x * x for x in k)
+        fits = [i for i in range(len(k)) if used + 2 * k[i] + 1 <= cells]
+        if not fits:
+            return k
+        i = max(fits, key=lambda j: (areas[j] / k[j] ** 2, -j))
+        k[i] += 1
+
+
 def radon_support(shape: PolygonShape, n: int) -> tuple[Array, Array]:
     """Radon 7-point points (N, 2) (body frame, m) and weights (N,) summing to 1 for a
-    convex polygon, N = 7 k^2 (sides - 2) with the largest k >= 1 keeping N <= n (k = 1
-    when even that exceeds n); the points' weighted centroid is the shape's."""
+    convex polygon: fan triangle i cut into k_i^2 sub-triangles, the k_i from
+    :func:`fan_levels` with N = 7 sum k_i^2 <= n (every k_i = 1 when even that exceeds
+    n); the points' weighted centroid is the shape's."""
     v = np.asarray(shape.vertices, dtype=float)
-    n_tri = len(v) - 2
-    k = max(1, math.floor(math.sqrt(n / (7 * n_tri)) + 1e-9))
+    fan = [(v[0], v[m], v[m + 1]) for m in range(1, len(v) - 1)]
+    areas = np.array(
+        [0.5 * abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])) for a, b, c in fan]
+    )
+    levels = fan_levels(areas, n // 7)
     bary, wb = RADON7
     pts: list[Array] = []
     wts: list[Array] = []
-    for m in range(1, len(v) - 1):
-        a, b, c = v[0], v[m], v[m + 1]
-        area = 0.5 * abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+    for (a, b, c), area, k in zip(fan, areas, levels, strict=True):
         for corners in _sub_triangles(a, b, c, k):
             pts.append(bary @ corners)
             wts.append(wb * area / k**2)
