@@ -7,7 +7,7 @@ of points and the spread of their normals (deg); the normal force (N) and the ra
 f_t / f_n of engine and model, and the model's finger contact mode.
 
 Run: .venv/bin/python reports/engines/bullet-heldout/probe_push.py SCENARIO.toml SAMPLE
-     [--every K] [key=value ...]
+     [--every K] [--wall-half H] [key=value ...]
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import sys
 
 import numpy as np
 
+import pushpose.engines.bullet.model as model
 import pushpose.engines.bullet.stepping as stepping
 from pushpose.engines.bullet._pybullet import pb
 from pushpose.registry import make_backend
@@ -30,6 +31,10 @@ def main(argv: list[str]) -> None:
     if "--every" in argv:
         k = argv.index("--every")
         every = int(argv[k + 1])
+        argv = argv[:k] + argv[k + 2 :]
+    if "--wall-half" in argv:  # the walls' half height, m (5e-3 before the fix)
+        k = argv.index("--wall-half")
+        model.WALL_HALF = float(argv[k + 1])
         argv = argv[:k] + argv[k + 2 :]
     path, idx, *kv = argv
     settings = {k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in kv)}

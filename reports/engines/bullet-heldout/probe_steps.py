@@ -1,11 +1,12 @@
 """Every Bullet step of one push in a time window: the finger-wall manifold's points.
 
-Per step and point: t (s), the point's normal direction (deg, on the object, world), its
-normal force f_n (N), its two friction forces (N) and their directions (x, y, z), the
-distance (m) and the point's position on the object (body frame, m); then the true-shape
-normal direction at the finger (deg) from the engine's pose.
+Per step and point: t (s); the point's normal (on the object, world): its in-plane
+direction (deg) and z component; the true shape's normal direction at the finger (deg,
+from the engine's pose); the normal force f_n (N); the two friction forces (N) with their
+directions (x, y, z); the point's distance and the true gap (m).
 
-Run: .venv/bin/python reports/engines/bullet-heldout/probe_steps.py SCENARIO.toml SAMPLE T0 T1 [key=value ...]
+Run: .venv/bin/python reports/engines/bullet-heldout/probe_steps.py SCENARIO.toml SAMPLE T0 T1
+     [--wall-half H] [key=value ...]
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import ast
 import math
 import sys
 
+import pushpose.engines.bullet.model as model
 import pushpose.engines.bullet.stepping as stepping
 from pushpose.engines.bullet._pybullet import pb
 from pushpose.engines.bullet.readout import finger_position, nearest_contact, object_state
@@ -22,6 +24,10 @@ from pushpose.scenario import load_scenario
 
 
 def main(argv: list[str]) -> None:
+    if "--wall-half" in argv:  # the walls' half height, m (5e-3 before the fix)
+        k = argv.index("--wall-half")
+        model.WALL_HALF = float(argv[k + 1])
+        argv = argv[:k] + argv[k + 2 :]
     path, idx, t0, t1, *kv = argv
     settings = {k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in kv)}
     _, sc = list(load_scenario(path).samples())[int(idx)]
