@@ -49,10 +49,11 @@ def main(argv: list[str]) -> None:
             u, _, gap, _ = nearest_contact(obj, sc.finger.radius, fp, q)
             for c in cps:
                 ang = math.degrees(math.atan2(-c[7][1], -c[7][0]))
-                d1 = ",".join(f"{x:+.2f}" for x in c[11])
-                d2 = ",".join(f"{x:+.2f}" for x in c[13])
+                d1 = ",".join(f"{x:+.4f}" for x in c[11])
+                d2 = ",".join(f"{x:+.4f}" for x in c[13])
                 print(
-                    f"{t:.3f} n {ang:8.3f} true {u:8.3f} fn {c[9]:7.4f} f1 {c[10]:+8.4f} ({d1}) "
+                    f"{t:.3f} n {ang:8.3f} nz {-c[7][2]:+.5f} true {u:8.3f} fn {c[9]:7.4f} "
+                    f"f1 {c[10]:+8.4f} ({d1}) "
                     f"f2 {c[12]:+8.4f} ({d2}) d {c[8]:+.2e} gap {gap:+.2e}"
                 )
             if not cps:
