@@ -14,8 +14,8 @@ BODY_Z = 0.02
 #: wall up to tens of um off the sphere's height (65 um on a 512-gon, so a normal tilted
 #: 0.4 deg), and the contact's second friction row, Bullet's tangent x normal, is then
 #: not vertical: its in-plane part, along the normal, takes the cone's share and the
-#: in-plane finger friction fell to a tenth of mu f_n. Walls 2 um high keep the tilt
-#: below 1e-4 (reports/engines/bullet-heldout/README.md).
+#: in-plane finger friction fell as low as 0.03 mu f_n. Walls 2 um high keep the tilt
+#: below WALL_HALF / r (1e-4 for a 9 mm finger; reports/engines/bullet-heldout/README.md).
 WALL_HALF = 1e-6
 #: Radius of a support sphere, m (it only sets where the floor contact is).
 SUPPORT_RADIUS = 1e-3
