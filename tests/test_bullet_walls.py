@@ -83,12 +83,11 @@ def test_flat_walls_misplace_the_normal_far_less_than_the_prism():
     assert octagon < 0.1
 
 
-def test_auto_walls_are_flat_on_an_ellipse_and_a_prism_on_a_polygon():
+def test_auto_walls_are_flat():
     st = {s.name: s.default for s in SETTINGS}
-    tri = PolygonShape.from_listed(np.array([[0.0, 0.0], [0.12, 0.0], [0.04, 0.09]]))
-    assert walls_kind(ELLIPSE, st) == "flat" and walls_kind(tri, st) == "prism"
-    assert walls_kind(ELLIPSE, {**st, "walls": "prism"}) == "prism"
-    assert walls_kind(tri, {**st, "walls": "flat"}) == "flat"
+    assert st["walls"] == "auto" and walls_kind(st) == "flat"
+    assert walls_kind({**st, "walls": "prism"}) == "prism"
+    assert walls_kind({**st, "walls": "flat"}) == "flat"
 
 
 def test_flat_walls_with_the_box_are_a_one_line_error():

@@ -29,8 +29,8 @@ class BulletSimulator(EngineSimulator):
             "default",
             {},
             "feet on x, y, z slides, cone friction, Radon 7-point feet (N <= 63: 63 on a "
-            "triangle on two multibodies tied by gears; polar rule and flat walls on an "
-            "ellipse), dt = 1 ms",
+            "triangle on two multibodies tied by gears; polar rule on an ellipse), flat "
+            "walls, dt = 1 ms",
         ),
         (
             "best",

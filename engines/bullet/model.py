@@ -16,9 +16,10 @@
   every body's hinge link carries the object's remaining mass and inertia in proportion
   to its feet (a light hinge between the feet and the gear leaves the solver a chain of
   light links, and the friction far off Coulomb's).
-  The walls' hull is a prism of half-height 5 mm about the finger centre's plane, or for
-  an ellipse by default nearly flat (``walls``, :func:`walls_kind`): Bullet's GJK between
-  the finger's sphere and a prism of many vertices misplaces the normal by degrees.
+  The walls' hull is by default nearly flat, 2 um high about the finger centre's plane
+  (``walls``, :func:`walls_kind`): Bullet's GJK between the finger's sphere and a tall
+  prism of many vertices misplaces the normal by degrees, and tilts it out of the plane
+  so the finger's friction rows leave the plane.
 * ``"box"``: one free rigid body, the prism of the outline standing on the floor, Bullet's
   default pyramid friction (the naive recipe).
 * The finger is a fixed-base multibody of two heavy links on x and y slides, the second a
@@ -43,7 +44,7 @@ from numpy.typing import NDArray
 
 from pushpose.engines.support import engine_outline
 from pushpose.errors import BackendError
-from pushpose.geometry import DiscFinger, EllipseShape, ObjectShape
+from pushpose.geometry import DiscFinger, ObjectShape
 from pushpose.pressure import SupportPressure
 
 from ._pybullet import pb
@@ -132,13 +133,11 @@ def _multibody(
     )
 
 
-def walls_kind(shape: ObjectShape, settings: Mapping[str, Any]) -> str:
-    """The walls the feet recipes build for ``shape``, ``"flat"`` or ``"prism"`` (the
-    ``walls`` setting, ``"auto"`` resolved: flat for an ellipse, a prism for a polygon)."""
+def walls_kind(settings: Mapping[str, Any]) -> str:
+    """The walls the feet recipes build, ``"flat"`` or ``"prism"`` (the ``walls`` setting,
+    ``"auto"`` resolved: flat for every shape)."""
     kind = str(settings["walls"])
-    if kind == "auto":
-        return "flat" if isinstance(shape, EllipseShape) else "prism"
-    return kind
+    return "flat" if kind == "auto" else kind
 
 
 def _walls_shape(cid: int, shape: ObjectShape, half: float, sides: int) -> int:
@@ -245,7 +244,7 @@ def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> 
     else:
         mf = mass * weights * (1.0 - 1e-3)  # the object link keeps a little mass
         chain = 0.0
-    half = FLAT_HALF if walls_kind(shape, settings) == "flat" else WALL_HALF
+    half = FLAT_HALF if walls_kind(settings) == "flat" else WALL_HALF
     walls = _walls_shape(cid, shape, half, int(settings["ellipse_sides"]))
     sphere = pb.createCollisionShape(pb.GEOM_SPHERE, radius=SUPPORT_RADIUS, physicsClientId=cid)
     m_feet = mf + chain

@@ -19,10 +19,17 @@ __all__ = [
 #: Height (m) of the object's frame above the floor; the walls extend WALL_HALF about it
 #: and the finger sphere is centred at it. Heights do not enter the planar dynamics.
 BODY_Z = 0.02
+#: Half-height (m) of the tall walls (``walls = "prism"``).
 WALL_HALF = 0.005
-#: Half-height (m) of the flat walls (``walls = "flat"``): the outline's hull nearly in the
-#: plane of the finger centre, where Bullet's sphere-hull GJK is most accurate.
-FLAT_HALF = 1e-5
+#: Half-height (m) of the flat walls (``walls = "flat"``, the default): thin on purpose. GJK
+#: puts the sphere's contact point on a wall up to tens of um off the sphere's height (65 um
+#: on a 512-gon, so a normal tilted 0.4 deg out of the plane), and the contact's second
+#: friction row, Bullet's tangent x normal, is then not vertical: its in-plane part, along
+#: the normal, takes the cone's share, and the in-plane finger friction fell as low as
+#: 0.03 mu f_n. Walls 2 um high keep the tilt below FLAT_HALF / r (1e-4 for a 9 mm finger;
+#: reports/engines/bullet-heldout/README.md), and in the plane GJK's normal on a 512-gon
+#: is off by about 1 deg instead of 3.5 deg (reports/engines/bullet-ellipse/).
+FLAT_HALF = 1e-6
 #: Radius of a support sphere, m (it only sets where the floor contact is).
 SUPPORT_RADIUS = 1e-3
 #: Mass of the massless-in-principle links of the joint chains (x and y slides), kg.
@@ -50,7 +57,7 @@ SETTINGS: tuple[Setting, ...] = (
         "support_points",
         63,
         "",
-        "requested number of support points (at most this many: 7 k^2 per fan triangle of a "
+        "requested number of support points (at most this many: 7 k_i^2 on fan triangle i of a "
         "polygon with 'radon', 3 k^2 with 'gauss', at least one sub-triangle each; the "
         "actual N is in meta['support_points']; above 41 with 'feet' (125 with 'feet_z') "
         "the feet go on several multibodies whose planar joints follow the object's by gear "
@@ -61,7 +68,7 @@ SETTINGS: tuple[Setting, ...] = (
         "quadrature",
         "radon",
         "",
-        "the feet's support rule: 'radon' (Radon's degree-5 7-point rule on k^2 sub-triangles "
+        "the feet's support rule: 'radon' (Radon's degree-5 7-point rule on k_i^2 sub-triangles "
         "of the fan from vertex 0; an ellipse a polar Gauss-Jacobi x equal-angle rule) or "
         "'gauss' (the earlier 3-point Gauss rule on the fan about the centroid; midpoint "
         "cells on an ellipse)",
@@ -118,12 +125,14 @@ SETTINGS: tuple[Setting, ...] = (
         "walls",
         "auto",
         "",
-        "the height of the object's walls, a convex hull of the outline: 'prism' (half-height "
-        "5 mm about the finger centre), 'flat' (half-height 10 um: Bullet's sphere-hull GJK "
-        "then works in the plane; on disc-ellipse's 512-gon its normal is off by at most "
-        "1.03 deg instead of 3.49 deg, and disc-ellipse sample 5 goes from 0.695 to 0.085 deg) "
-        "or 'auto' (flat for an ellipse, prism for a polygon, whose few vertices GJK handles "
-        "at either height); reports/engines/bullet-ellipse/; the 'box' recipe is a prism",
+        "the height of the object's walls, a convex hull of the outline: 'flat' (half-height "
+        "1 um about the finger centre: the contact normal stays in the plane, so the finger's "
+        "friction rows do too; on an ellipse's 512-gon Bullet's sphere-hull GJK normal is off "
+        "about 1 deg instead of 3.5 deg, disc-ellipse's worst sample 0.695 -> 0.257 deg, and "
+        "an ellipse pushed by a frictional finger 17.5 -> 0.28 deg), 'prism' (half-height "
+        "5 mm, the earlier walls) or 'auto' (flat for the feet recipes, every shape); "
+        "reports/engines/bullet-ellipse/, reports/engines/bullet-heldout/; the 'box' recipe "
+        "stands its own prism on the floor",
         choices=("auto", "prism", "flat"),
     ),
     Setting(
