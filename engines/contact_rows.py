@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pushpose.geometry import PolygonShape
+from pushpose.geometry import EllipseShape, PolygonShape
 from pushpose.trajectory import Event
 
-__all__ = ["ContactRows", "PolygonLookup"]
+__all__ = ["ContactRows", "EllipseLookup", "PolygonLookup"]
 
 Array = NDArray[np.float64]
 
@@ -72,6 +72,33 @@ class PolygonLookup:
         return k_best, best
 
 
+class EllipseLookup:
+    """``s_of_point`` of an :class:`~pushpose.geometry.EllipseShape` for one point: its 30
+    Newton steps in Python floats (``math``'s cos and sin give numpy's float64 bits on the
+    machines measured, ``reports/engines/overhead-probes``), the start angle and the arc
+    length through the shape's own numpy and scipy calls. The same operations in the same
+    order, so the same numbers, without numpy's per-call cost on 0-d arrays (an engine
+    labels every output row)."""
+
+    def __init__(self, shape: EllipseShape):
+        self.shape = shape
+        self.a, self.b = float(shape.a), float(shape.b)
+        self.perimeter = shape.perimeter
+
+    def s_of_point(self, px: float, py: float) -> float:
+        """s (m) of the boundary point nearest (px, py) (body frame, m), in [0, perimeter)."""
+        a, b = self.a, self.b
+        t = float(np.arctan2(py / b, px / a))
+        for _ in range(30):
+            c, s_ = math.cos(t), math.sin(t)
+            d0, d1 = -a * s_, b * c
+            r0, r1 = a * c - px, b * s_ - py
+            f = r0 * d0 + r1 * d1
+            fp = (d0 * d0 + d1 * d1) + (r0 * (-a * c) + r1 * (-b * s_))
+            t = t - f / fp
+        return float(np.mod(self.shape.arc_length(np.mod(t, 2 * math.pi)), self.perimeter))
+
+
 class ContactRows:
     """Mixin: contact mode, ``u``, ``s`` and mode events of one output row."""
 
@@ -104,17 +131,18 @@ class ContactRows:
         self.u_prev = u0
         self.mode_prev = self.label_prev = "start"
 
-    def _lookup(self) -> PolygonLookup | None:
-        """The plain-float lookup of a small polygon object (built once per host), else None."""
+    def _lookup(self) -> PolygonLookup | EllipseLookup | None:
+        """The plain-float lookup of a small polygon or an ellipse object (built once per
+        host), else None."""
         obj = self.obj
         cached = self.__dict__.get("_polygon_lookup")
         if cached is not None and cached[0] is obj:
             return cached[1]
-        look = (
-            PolygonLookup(obj)
-            if isinstance(obj, PolygonShape) and len(obj.vertices) <= LOOKUP_MAX_VERTICES
-            else None
-        )
+        look: PolygonLookup | EllipseLookup | None = None
+        if isinstance(obj, PolygonShape) and len(obj.vertices) <= LOOKUP_MAX_VERTICES:
+            look = PolygonLookup(obj)
+        elif isinstance(obj, EllipseShape):
+            look = EllipseLookup(obj)
         self.__dict__["_polygon_lookup"] = (obj, look)
         return look
 

@@ -18,6 +18,11 @@ reference) and each of its scorecard recipes (:func:`recipes_for`), the command 
 * **overhead**: that push's CPU time ÷ (its steps × the raw step CPU time of the same
   model), the raw step from the backend's ``raw_step_seconds(scenario, **settings)``. CPU
   (process) time, not wall time, so other processes on the machine do not enter the ratio.
+  Measured on each of :data:`OVERHEAD_PROBES`: the Figure 5 triangle (``row["overhead"]``)
+  and a disc finger on the ellipse (``row["overhead_ellipse"]``), whose backends take other
+  paths (Drake's re-posed tangent wall, pymunk's many-sided polygon); a recipe that cannot
+  run a probe gives its reason in that probe's ``note``. The target,
+  :data:`OVERHEAD_TARGET`, is judged on both (``row["overhead_target_met"]``).
 
 Extending it to a new backend. A backend class may define
 
@@ -66,7 +71,9 @@ from pushpose.provenance import checkout_commit
 from pushpose.scenario import Scenario, Sweep, load_scenario
 
 __all__ = [
+    "OVERHEAD_PROBES",
     "OVERHEAD_REPEATS",
+    "OVERHEAD_TARGET",
     "QUICK",
     "ScoreRecipe",
     "bundled_sweeps",
@@ -213,6 +220,34 @@ def _accuracy(metrics: pd.DataFrame, durations: Mapping[str, float]) -> dict[str
 
 #: Runs of the push and of the raw steps whose minimum each side of the overhead takes.
 OVERHEAD_REPEATS = 2
+#: The overhead probes: (row key, bundled scenario, s0 m). The triangle is the Figure 5 push;
+#: the ellipse (a disc finger, 1 s, the contact kept throughout, turning the ellipse by
+#: 224 deg) is where Drake re-poses its tangent wall and pymunk steps a 1024-gon every step.
+#: s0 = 0.05 m on both, a non-sensitive start away from a sweep's ends.
+OVERHEAD_PROBES: tuple[tuple[str, str, float], ...] = (
+    ("overhead", "figure5-triangle", 0.05),
+    ("overhead_ellipse", "disc-ellipse", 0.05),
+)
+#: The issue's target: overhead at most this on every probe, for every engine.
+OVERHEAD_TARGET = 1.5
+
+
+def overhead_probe(name: str, s0: float) -> Scenario:
+    """The bundled scenario ``name`` without its sweep, started at ``s0`` (m)."""
+    with resources.as_file(resources.files("pushpose.scenarios").joinpath(f"{name}.toml")) as p:
+        sc = load_scenario(p)
+    return dataclasses.replace(sc, sweep=None).replace_value("start.s0", s0)
+
+
+def overhead_target_met(row: Mapping[str, Any]) -> bool | None:
+    """Whether every probe's overhead of ``row`` is at most :data:`OVERHEAD_TARGET`; None
+    when a probe has no figure (its ``note`` says why), unless another already misses."""
+    values = [row.get(key, {}).get("overhead", math.nan) for key, _, _ in OVERHEAD_PROBES]
+    if any(math.isfinite(v) and v > OVERHEAD_TARGET for v in values):
+        return False
+    if not all(math.isfinite(v) for v in values):
+        return None
+    return True
 
 
 def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
@@ -228,6 +263,10 @@ def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
         out["note"] = "the backend has no raw_step_seconds"
         return out
     sim = cls(**settings)
+    reason = sim.unsupported(scenario)
+    if reason:  # the recipe cannot model this probe: say why, as ``pushpose run`` would
+        out["note"] = "not modelled: " + (reason[1] if isinstance(reason, tuple) else reason)
+        return out
     cpus = []
     for _ in range(OVERHEAD_REPEATS):
         try:  # the backend's own push (``_simulate``, the PushSimulator contract): CPU seconds
@@ -418,13 +457,13 @@ def run_scorecard(
             )
 
     # convergence of each engine's default recipe, and the overhead of every recipe
-    from pushpose.studies.convergence import figure5_scenario
-
-    probe = figure5_scenario().replace_value("start.s0", 0.05)
+    probes = {key: overhead_probe(name, s0) for key, name, s0 in OVERHEAD_PROBES}
     conv = {e: _convergence(e, recipes[e][0], cache_dir, quick, progress) for e in engines}
     for row in rows:
         r = next(x for x in recipes[row["engine"]] if x.name == row["recipe"])
-        row["overhead"] = _overhead(r, probe)
+        for key, sc_probe in probes.items():
+            row[key] = _overhead(r, sc_probe)
+        row["overhead_target_met"] = overhead_target_met(row)
         row["convergence"] = conv[row["engine"]] if r.role == "default" else None
 
     versions = {e: get_backend(e).version() for e in engines}
@@ -441,7 +480,9 @@ def run_scorecard(
         "default_samples_by_engine": {e: int(k) for e, k in cut.items()},
         "recipe_samples_by_engine": {e: int(k) for e, k in cut_recipes.items()},
         "skipped": [{"scenario": n, "backend": b, "reason": why} for n, b, why in skipped],
-        "overhead_probe": {"scenario": probe.name, "s0_m": 0.05},
+        "overhead_probe": {"scenario": OVERHEAD_PROBES[0][1], "s0_m": OVERHEAD_PROBES[0][2]},
+        "overhead_probes": [{"key": k, "scenario": n, "s0_m": s0} for k, n, s0 in OVERHEAD_PROBES],
+        "overhead_target": OVERHEAD_TARGET,
         "overhead_repeats": OVERHEAD_REPEATS,
         "rows": rows,
     }
@@ -472,9 +513,18 @@ def _f(x: Any, digits: int = 2, unit: str = "") -> str:
     return f"{x:.{digits}f}{unit}" if isinstance(x, float) else f"{x}{unit}"
 
 
+def _overhead_cell(o: Mapping[str, Any]) -> str:
+    """One probe's overhead as a table cell: the ratio, else a dash and the reason."""
+    if math.isfinite(o.get("overhead", math.nan)):
+        return _f(o.get("overhead"), 2, "×")
+    return "— (" + o.get("note", "") + ")"
+
+
 def markdown(doc: Mapping[str, Any]) -> str:
     """The scorecard as Markdown: the summary table, then max |Δu| per sweep."""
     rows = doc["rows"]
+    extra = doc.get("overhead_probes", [])[1:]  # the probes beside the first (older files: none)
+    target = doc.get("overhead_target", OVERHEAD_TARGET)
     lines = [
         f"Scorecard made by `{doc['command'] or 'pushpose scorecard'}` ({doc['finished']}"
         + (", quick" if doc["quick"] else "")
@@ -500,22 +550,26 @@ def markdown(doc: Mapping[str, Any]) -> str:
         "the failed column's denominator is the pushes each row ran. "
         "Order: error ∝ N^-p (vs analytic) and ∝ dt^q (vs the finest dt), default recipe, "
         f"Figure 5 samples. Overhead: CPU time of one push ({doc['overhead_probe']['scenario']}, "
-        f"s0 = {doc['overhead_probe']['s0_m']} m) ÷ (steps × CPU time of a raw engine step, "
+        f"s0 = {doc['overhead_probe']['s0_m']} m"
+        + "".join(f"; column 'overhead, {p['scenario']}': {p['scenario']}, s0 = {p['s0_m']} m" for p in extra)
+        + ") ÷ (steps × CPU time of a raw engine step, "
         "the backend's `raw_step_seconds` on the same model), each the minimum of "
-        f"{doc.get('overhead_repeats', 1)} runs.",
+        f"{doc.get('overhead_repeats', 1)} runs"
+        + (f"; the target is ≤ {target}× on every probe" if extra else "")
+        + ".",
         "",
         "| engine | recipe | settings | worst max \\|Δu\\| | median max \\|Δu\\| | worst \\|Δθ_end\\| "
-        "| worst centroid | failed | p (N) | q (dt) | wall / 1 s push | CPU / 1 s push | overhead |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| worst centroid | failed | p (N) | q (dt) | wall / 1 s push | CPU / 1 s push | overhead |"
+        + "".join(f" overhead, {p['scenario']} |" for p in extra)
+        + (f" overhead ≤ {target}× |" if extra else ""),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * (len(extra) + bool(extra)),
     ]
     for r in rows:
         a, o, c = r["accuracy"], r["overhead"], r["convergence"] or {}
         settings = ", ".join(f"{k}={v}" for k, v in r["settings"].items()) or "defaults"
-        over = (
-            _f(o.get("overhead"), 2, "×")
-            if math.isfinite(o.get("overhead", math.nan))
-            else ("— (" + o.get("note", "") + ")")
-        )
+        over = _overhead_cell(o) + "".join(f" | {_overhead_cell(r.get(p['key'], {}))}" for p in extra)
+        if extra:
+            over += " | " + {True: "yes", False: "**no**", None: "—"}[r.get("overhead_target_met")]
         pos = a["position_end_worst_m"]
         pos_mm = pos * 1e3 if math.isfinite(pos) else math.nan
         lines.append(

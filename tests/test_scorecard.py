@@ -3,7 +3,8 @@
 Oracles: the accuracy figures are those of ``pushpose run`` on the same pushes (the metrics
 are recomputed from the cached runs and compared); the docs block is replaced between its
 markers and nothing else in the file changes; the convergence order is the slope of the
-logged curve it is computed from.
+logged curve it is computed from; each overhead probe's push runs at least its steps of the
+raw-timed model, so its ratio is at least 1.
 """
 
 from __future__ import annotations
@@ -58,9 +59,11 @@ def test_rows_per_recipe_with_every_column(quick):
         # the default on the quick run's 3 samples, the other recipes on the 1 asked for
         assert a["pushes"] == (3 if r["role"] == "default" else 1) and a["failed"] == 0
         assert math.isfinite(a["u_max_worst_deg"]) and a["u_max_worst_deg"] >= a["u_max_median_deg"]
-        o = r["overhead"]
-        assert o["steps"] > 0 and o["raw_step_s"] > 0
-        assert o["overhead"] == pytest.approx(o["cpu_s"] / (o["steps"] * o["raw_step_s"]))
+        for key, _, _ in sc_mod.OVERHEAD_PROBES:  # the triangle and the ellipse probe
+            o = r[key]
+            assert o["steps"] > 0 and o["raw_step_s"] > 0, (key, o)
+            assert o["overhead"] == pytest.approx(o["cpu_s"] / (o["steps"] * o["raw_step_s"]))
+        assert r["overhead_target_met"] == sc_mod.overhead_target_met(r)
     conv = doc["rows"][0]["convergence"]
     n, e = zip(*sorted((int(k), v) for k, v in conv["n_curve"].items()), strict=True)
     assert len(n) == 2
@@ -74,7 +77,78 @@ def test_overhead_is_at_least_one(quick):
     # timer, which guessed the backend's modules and timed another model, gave 0.34 here.
     _, _, doc = quick
     for r in doc["rows"]:
-        assert r["overhead"]["overhead"] >= 1.0, (r["recipe"], r["overhead"])
+        for key, _, _ in sc_mod.OVERHEAD_PROBES:
+            assert r[key]["overhead"] >= 1.0, (r["recipe"], key, r[key])
+
+
+def test_overhead_probes_are_named_and_both_run(quick):
+    # the triangle probe keeps its old keys; the ellipse one is beside it, a different model
+    # (the ellipse push has another step count per second only if dt differs: compare the
+    # raw steps instead, which time a different model: a 1024-gon against a triangle)
+    _, _, doc = quick
+    assert doc["overhead_probe"] == {"scenario": "figure5-triangle", "s0_m": 0.05}
+    assert [p["key"] for p in doc["overhead_probes"]] == ["overhead", "overhead_ellipse"]
+    assert doc["overhead_probes"][1]["scenario"] == "disc-ellipse"
+    assert doc["overhead_target"] == sc_mod.OVERHEAD_TARGET
+    default = doc["rows"][0]
+    assert default["overhead_ellipse"]["raw_step_s"] != default["overhead"]["raw_step_s"]
+
+
+def test_target_is_judged_on_every_probe():
+    def row(*values):
+        return {key: {"overhead": v} for (key, _, _), v in zip(sc_mod.OVERHEAD_PROBES, values, strict=True)}
+
+    t = sc_mod.OVERHEAD_TARGET
+    assert sc_mod.overhead_target_met(row(1.2, t)) is True
+    assert sc_mod.overhead_target_met(row(1.2, t + 0.01)) is False  # the ellipse alone misses
+    assert sc_mod.overhead_target_met(row(t + 0.01, 1.0)) is False
+    assert sc_mod.overhead_target_met(row(1.2, math.nan)) is None  # a probe without a figure
+    assert sc_mod.overhead_target_met(row(math.nan, 2.0)) is False
+
+
+def test_a_probe_the_recipe_cannot_run_says_why():
+    # pymunk models disc fingers only: the ellipse-finger scenario is refused, not run
+    r = sc_mod.recipes_for("pymunk")[0]
+    o = sc_mod._overhead(r, sc_mod.overhead_probe("ellipse-ellipse", 0.05))
+    assert (
+        math.isnan(o["overhead"]) and o["note"] == "not modelled: the pymunk backend models disc fingers only"
+    )
+    doc = {
+        "command": "",
+        "finished": "now",
+        "quick": True,
+        "versions": {},
+        "sweeps": [],
+        "default_samples": 3,
+        "recipe_samples": 1,
+        "skipped": [],
+        "overhead_probe": {"scenario": "figure5-triangle", "s0_m": 0.05},
+        "overhead_probes": [{"key": k, "scenario": n, "s0_m": s0} for k, n, s0 in sc_mod.OVERHEAD_PROBES],
+        "rows": [
+            {
+                "engine": "pymunk",
+                "recipe": "default",
+                "settings": {},
+                "accuracy": {
+                    "u_max_worst_deg": 0.1,
+                    "u_max_median_deg": 0.1,
+                    "theta_end_worst_deg": 0.1,
+                    "position_end_worst_m": 1e-4,
+                    "failed": 0,
+                    "pushes": 1,
+                    "failed_non_sensitive": 0,
+                    "wall_per_push_s": 0.3,
+                    "sweeps": {},
+                },
+                "overhead": {"overhead": 1.2, "cpu_per_push_s": 0.2},
+                "overhead_ellipse": o,
+                "overhead_target_met": None,
+                "convergence": None,
+            }
+        ],
+    }
+    line = next(x for x in sc_mod.markdown(doc).splitlines() if x.startswith("| pymunk |"))
+    assert line.endswith("| 1.20× | — (not modelled: the pymunk backend models disc fingers only) | — |")
 
 
 def test_every_engine_times_its_own_raw_step():
@@ -106,6 +180,18 @@ def test_markdown_and_docs_block(quick):
     out, docs, _ = quick
     md = (out / "scorecard.md").read_text()
     assert "| pymunk | default |" in md and "| pymunk | naive |" in md
+    # both probes named, each overhead in its column, the target judged on both
+    assert "figure5-triangle, s0 = 0.05 m; column 'overhead, disc-ellipse': disc-ellipse, s0 = 0.05 m" in md
+    assert f"| overhead | overhead, disc-ellipse | overhead ≤ {sc_mod.OVERHEAD_TARGET}× |" in md
+    _, _, doc = quick
+    row = next(x for x in md.splitlines() if x.startswith("| pymunk | default |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    o = doc["rows"][0]
+    assert cells[-3:] == [
+        f"{o['overhead']['overhead']:.2f}×",
+        f"{o['overhead_ellipse']['overhead']:.2f}×",
+        {True: "yes", False: "**no**", None: "—"}[o["overhead_target_met"]],
+    ]
     assert "(but pymunk's: 1, to fit the time)" in md  # the cut denominator is disclosed
     text = docs.read_text()
     assert text.startswith("# Backends\n\nbefore\n\n") and text.endswith("\n\nafter\n")

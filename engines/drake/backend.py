@@ -31,11 +31,13 @@ from typing import Any
 import numpy as np
 import pydrake
 from numpy.typing import NDArray
+from pydrake.math import RigidTransform, RotationMatrix
 
 from pushpose.engines.common import EngineSimulator, speed_limit
 from pushpose.engines.contact_rows import ContactRows
 from pushpose.engines.drake.model import DrakeModel, build_model
 from pushpose.engines.drake.settings import BODY_Z, SETTINGS, WALL_THICKNESS
+from pushpose.engines.drake.tangent import ellipse_contact
 from pushpose.errors import BackendError
 from pushpose.geometry import ObjectShape, initial_pose, make_finger, make_object
 from pushpose.motion import FingerMotion
@@ -115,27 +117,29 @@ class _Stepper:
         if pm.actuation.size:
             self.plant.get_actuation_input_port().FixValue(self.pctx, pm.actuation)
         self.nq = self.plant.num_positions()
-        tw = pm.tangent
-        self.sg_ctx = None if tw is None else tw.scene_graph.GetMyMutableContextFromRoot(self.ctx)
         self.tangent_phi = math.nan  # the last contact normal's angle in the object frame, rad
+        self._placed_for: tuple[float, ...] | None = None  # the poses the frames were set for
 
     def place_tangent(self) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
         with the finger in the current state (and an elliptic finger's sphere where its point
         nearest the box is the finger's contact point), so Drake's closed-form box-sphere
         query returns the exact normal, depth and witness points
-        (:func:`pushpose.engines.drake.tangent.ellipse_contact`)."""
+        (:func:`pushpose.engines.drake.tangent.ellipse_contact`). The box and the sphere are
+        on massless bodies welded at frames whose poses are set here
+        (``FixedOffsetFrame.SetPoseInParentFrame``); when the object's and the finger's poses
+        are those of the last call, bit for bit, the frames already hold their poses and
+        nothing is set (setting a parameter would discard Drake's cached results)."""
         tw = self.pm.tangent
         if tw is None or self.pm.finger_q < 0:
             return
-        from pydrake.math import RigidTransform, RotationMatrix
-
-        from pushpose.engines.drake.tangent import ellipse_contact
-
         x = self.qv()
         ox, oy, oth = get_pose(self.pm, x)
         fq = self.pm.finger_q
         fx, fy, fth = float(x[fq]), float(x[fq + 1]), float(x[fq + 2])
+        key = (ox, oy, oth, fx, fy, fth)
+        if key == self._placed_for:
+            return
         co, so = math.cos(oth), math.sin(oth)
         dx, dy = fx - ox, fy - oy
         centre = np.array([co * dx + so * dy, -so * dx + co * dy])  # finger centre, object frame
@@ -154,13 +158,14 @@ class _Stepper:
         X_BW = RigidTransform(
             RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi), [p[0], p[1], 0.0]
         )
-        tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, tw.box, X_BW)
+        tw.wall_frame.SetPoseInParentFrame(self.pctx, X_BW)
         if tw.finger_radius is None:  # the sphere's centre, object -> world -> finger frame
-            q = fr.point_finger + float(tw.finger_sphere.radius()) * n
+            q = fr.point_finger + tw.sphere_radius * n
             wx, wy = ox + co * q[0] - so * q[1] - fx, oy + so * q[0] + co * q[1] - fy
             cf, sf = math.cos(fth), math.sin(fth)
             X_FG = RigidTransform([cf * wx + sf * wy, -sf * wx + cf * wy, 0.0])
-            tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, self.pm.finger_id, tw.finger_sphere, X_FG)
+            tw.finger_frame.SetPoseInParentFrame(self.pctx, X_FG)
+        self._placed_for = key
 
     def qv(self) -> Array:
         """The full state [q; v] (a copy)."""
@@ -183,7 +188,7 @@ class _Stepper:
         self.apply(self.evaluate(), t_next)
 
     def contact_results(self) -> Any:
-        self.place_tangent()  # a no-op after evaluate(): the same state gives the same plane
+        self.place_tangent()  # a no-op after evaluate(): the same state, the same plane
         return self.plant.get_contact_results_output_port().Eval(self.pctx)
 
 
@@ -335,8 +340,10 @@ class DrakeSimulator(EngineSimulator):
     @classmethod
     def raw_step_seconds(cls, scenario: Scenario, steps: int = 200, **overrides: Any) -> float:
         """CPU time (s) of one step of Drake's own ``Simulator`` on the push model of
-        ``scenario`` (the finger moving at constant speed into the object, no Python per step),
-        the denominator of the scorecard's overhead."""
+        ``scenario`` (the finger moving at constant speed into the object, no Python per
+        step), the denominator of the scorecard's overhead. With tangent walls the frames
+        are placed once for the start, so the finger touches the wall as in the push (the
+        Simulator then keeps them there)."""
         from pydrake.systems.analysis import Simulator
 
         sim = cls(**overrides)
@@ -353,6 +360,7 @@ class DrakeSimulator(EngineSimulator):
             scenario.motion
         ).velocity(np.array([0.5]))[0]
         st.set_qv(x)
+        st.place_tangent()
         simulator = Simulator(pm.diagram, st.ctx)
         simulator.Initialize()
         dt = float(pm.plant.time_step())
@@ -373,7 +381,10 @@ class _PushRun(ContactRows):
         self.vtol = float(settings["vertex_tolerance"])
         self.mu_c = float(scenario.contact.mu)
         plant = pm.plant
-        self.obj_body = plant.GetBodyByName("object").index()
+        # the bodies whose geometry is the object's: its own, and the tangent wall's welded one
+        self.obj_bodies = {plant.GetBodyByName("object").index()}
+        if pm.tangent is not None:
+            self.obj_bodies.add(pm.tangent.wall_body.index())
 
     def finger_contact(self) -> tuple[int, Array, float, float, float]:
         """The finger-wall point contacts of the step being evaluated: (count, mean contact
@@ -382,7 +393,13 @@ class _PushRun(ContactRows):
         walls, fid = self.pm.wall_ids, self.pm.finger_id
         count, point, normal, tangential, depth = 0, np.zeros(3), 0.0, 0.0, 0.0
         points, loads = [], []
-        for k in range(res.num_point_pair_contacts()):
+        n_pairs = res.num_point_pair_contacts()
+        # one wall geometry and one finger geometry have at most one point pair: look for it
+        # from the end (Drake lists it after the supports') and stop there; else every pair
+        single = len(walls) == 1
+        for k in range(n_pairs - 1, -1, -1) if single else range(n_pairs):
+            if single and count:
+                break
             info = res.point_pair_contact_info(k)
             pair = info.point_pair()
             if not ((pair.id_A == fid and pair.id_B in walls) or (pair.id_B == fid and pair.id_A in walls)):
@@ -391,7 +408,7 @@ class _PushRun(ContactRows):
             points.append(0.5 * (np.asarray(pair.p_WCa) + np.asarray(pair.p_WCb)))
             f = np.asarray(info.contact_force())  # on body B, world frame
             nhat = np.asarray(pair.nhat_BA_W)  # from B into A
-            if info.bodyB_index() == self.obj_body:  # B = object: it is pushed along -nhat
+            if info.bodyB_index() in self.obj_bodies:  # B = object: it is pushed along -nhat
                 f_obj, n = f, -nhat
             else:
                 f_obj, n = -f, nhat

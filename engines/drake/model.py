@@ -66,6 +66,7 @@ from pydrake.multibody.tree import (
     PrismaticJoint,
     RotationalInertia,
     SpatialInertia,
+    WeldJoint,
 )
 from pydrake.systems.framework import DiagramBuilder
 
@@ -103,9 +104,9 @@ POLYGON_WALL_THICKNESS = 2e-5
 #: it at its middle (the foot of the common normal), so it only has to exceed the contact.
 TANGENT_LENGTH = 4e-3
 #: Radius of an elliptic finger's sphere with "tangent" walls, m: small enough that, centred
-#: at wall height, it never reaches the floor or the supports ``BODY_Z`` below (ChangeShape
-#: re-registers the geometry, and the measured pair list then had the re-posed finger against
-#: the floor again: the collision filter does not survive it)
+#: at wall height, it never reaches the floor or the supports ``BODY_Z`` below (kept from when
+#: the re-posing was ``SceneGraph.ChangeShape``, which re-registers the geometry without its
+#: collision filter: the measured pair list then had the re-posed finger against the floor)
 TANGENT_SPHERE_RADIUS = 5e-3
 #: Radius of the post that keeps an acute vertex, m (see walls.vertex_posts).
 POST_RADIUS = 1e-6
@@ -117,25 +118,27 @@ BODY_MASS_FRACTION = 1e-6
 class TangentWalls:
     """An ellipse's walls as its tangent plane at the contact (``walls = "tangent"``).
 
-    ``scene_graph``/``source_id``: where to call ``ChangeShape``; ``box_id``: the one wall box
-    (``box`` its shape, local x along the tangent, y inward, z vertical), placed on the
-    ellipse (semi-axes ``a``, ``b``, m) where the finger is nearest; ``finger_radius``: a disc
-    finger's radius (m), or None for an elliptic finger (``finger_axes`` m, turned by
-    ``finger_angle`` rad in the finger's frame), which is then the sphere ``finger_sphere``
-    (radius ``TANGENT_SPHERE_RADIUS``) re-posed so that its point nearest the box is the
-    finger's contact point.
+    The one wall box (local x along the tangent, y inward, z vertical) is the geometry of a
+    massless body welded to the object at ``wall_frame``, a :class:`FixedOffsetFrame` of the
+    object's body frame whose pose (a parameter of the plant's context, set with
+    ``SetPoseInParentFrame``) puts the box on the ellipse (semi-axes ``a``, ``b``, m) where
+    the finger is nearest. ``finger_radius``: a disc finger's radius (m), or None for an
+    elliptic finger (``finger_axes`` m, turned by ``finger_angle`` rad in the finger's frame),
+    which is then a sphere of radius ``sphere_radius`` on a massless body welded to the finger
+    at ``finger_frame``, posed so that its point nearest the box is the finger's contact point.
+    Welded massless bodies add nothing to the mass matrix; a contact force on one acts on the
+    body it is welded to, at the same point.
     """
 
-    scene_graph: Any
-    source_id: Any
-    box_id: Any
-    box: Any
+    wall_frame: Any
+    wall_body: Any
     a: float
     b: float
     finger_radius: float | None
     finger_axes: tuple[float, float] | None
     finger_angle: float
-    finger_sphere: Any = None
+    finger_frame: Any = None
+    sphere_radius: float = TANGENT_SPHERE_RADIUS
 
 
 @dataclass
@@ -175,6 +178,15 @@ class DrakeModel:
     @property
     def n_support(self) -> int:
         return len(self.weights)
+
+
+def _welded_body(plant: Any, name: str, parent: Any, X_PF: Any) -> tuple[Any, Any]:
+    """A massless body welded to ``parent`` at a new :class:`FixedOffsetFrame` (pose ``X_PF``
+    in the parent's body frame, settable per context): (that frame, the body)."""
+    frame = plant.AddFrame(FixedOffsetFrame(f"{name}_pose", parent.body_frame(), X_PF))
+    body = plant.AddRigidBody(name, parent.model_instance(), SpatialInertia.Zero())
+    plant.AddJoint(WeldJoint(f"{name}_weld", frame, body.body_frame(), RigidTransform()))
+    return frame, body
 
 
 def _props(
@@ -364,14 +376,22 @@ def build_model(
     boxes = boxes and not tangent
     wall_ids: list[Any] = []
     tangent_box = None
+    wall_frame = wall_body = None
     if tangent:
-        # one box, the tangent plane at the contact; the backend re-poses it before every
-        # step (it starts on the +x vertex, facing +x)
+        # one box, the tangent plane at the contact, on a massless body welded to the object
+        # at a frame the backend re-poses before every step (it starts on the +x vertex,
+        # facing +x); a frame's pose is a context parameter, cheaper than re-registering the
+        # geometry (SceneGraph.ChangeShape) and the collision filters stay
         tangent_box = Box(TANGENT_LENGTH, WALL_THICKNESS, 2 * WALL_HALF)
         X_BW = RigidTransform(
             RotationMatrix.MakeZRotation(0.5 * math.pi), [shape.a - 0.5 * WALL_THICKNESS, 0.0, 0.0]
         )
-        wall_ids.append(plant.RegisterCollisionGeometry(obj, X_BW, tangent_box, "wall_tangent", wall_props))
+        wall_frame, wall_body = _welded_body(plant, "wall_tangent", obj, X_BW)
+        wall_ids.append(
+            plant.RegisterCollisionGeometry(
+                wall_body, RigidTransform(), tangent_box, "wall_tangent", wall_props
+            )
+        )
     elif boxes:
         if isinstance(shape, EllipseShape):
             wall_boxes = ellipse_boxes(
@@ -409,7 +429,7 @@ def build_model(
         )
 
     finger_id = None
-    fjoint = None
+    fjoint = finger_frame = None
     if finger is not None:
         fm = float(settings["finger_mass"])
         fi = fm * 0.01**2
@@ -441,7 +461,13 @@ def build_model(
             fshape = Convex(str(prism_obj(tmpdir / "finger.obj", f_outline, -FINGER_HALF, FINGER_HALF)))
         else:  # the backend rejects other fingers before building
             raise BackendError(f"the drake backend cannot model a {type(finger).__name__}", kind="numerical")
-        finger_id = plant.RegisterCollisionGeometry(fbody, X_FG, fshape, "finger", finger_props)
+        if isinstance(finger, EllipseFinger) and tangent:
+            finger_frame, sphere_body = _welded_body(plant, "finger_sphere", fbody, X_FG)
+            finger_id = plant.RegisterCollisionGeometry(
+                sphere_body, RigidTransform(), fshape, "finger", finger_props
+            )
+        else:
+            finger_id = plant.RegisterCollisionGeometry(fbody, X_FG, fshape, "finger", finger_props)
 
     # the supports touch the floor only: no broad-phase work on support-support pairs
     # (N^2 / 2 of them) nor on supports against the walls or the finger
@@ -462,16 +488,14 @@ def build_model(
     if tangent:
         disc = isinstance(finger, DiscFinger)
         tangent_walls = TangentWalls(
-            scene_graph=scene_graph,
-            source_id=plant.get_source_id(),
-            box_id=wall_ids[0],
-            box=tangent_box,
+            wall_frame=wall_frame,
+            wall_body=wall_body,
             a=float(shape.a),
             b=float(shape.b),
             finger_radius=float(finger.radius) if disc else None,
             finger_axes=None if disc or finger is None else (float(finger.a), float(finger.b)),
             finger_angle=0.0 if finger is None else float(finger.angle),
-            finger_sphere=None if disc else fshape,
+            finger_frame=finger_frame,
         )
     finger_q = fjoint.position_start() if fjoint is not None else -1
     finger_v = fjoint.velocity_start() if fjoint is not None else -1

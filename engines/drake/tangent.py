@@ -23,6 +23,7 @@ from A; the contact points are A's support point along ``n`` and B's along ``-n`
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -68,6 +69,32 @@ def ellipse_support(a: float, b: float, phi: Array | float) -> tuple[Array, Arra
     return h, h1, h2
 
 
+def _support_scalar(a: float, b: float, phi: float) -> tuple[float, float, float]:
+    """:func:`ellipse_support` at one angle, in ``math`` (the same operations in the same
+    order: ``math``'s cos, sin and sqrt return numpy's float64 bits on the machines measured,
+    ``reports/engines/overhead-probes``), without numpy's per-call cost."""
+    c, s = math.cos(phi), math.sin(phi)
+    g = (a * c) ** 2 + (b * s) ** 2
+    h = math.sqrt(g)
+    g1 = (b * b - a * a) * math.sin(2 * phi)
+    g2 = 2 * (b * b - a * a) * math.cos(2 * phi)
+    h1 = g1 / (2 * h)
+    h2 = (0.5 * g2 - h1 * h1) / h
+    return h, h1, h2
+
+
+@functools.lru_cache(maxsize=64)
+def _grid_support(a: float, b: float) -> tuple[Array, Array, Array]:
+    """(cos, sin, support function) of the ellipse on the ``GRID`` directions (each (GRID,)),
+    a model's constants (read-only arrays)."""
+    grid = 2 * math.pi * np.arange(GRID) / GRID
+    h = ellipse_support(a, b, grid)[0]
+    out = (np.cos(grid), np.sin(grid), h)
+    for v in out:
+        v.flags.writeable = False
+    return out
+
+
 def _support_point(a: float, b: float, phi: float) -> Array:
     """The ellipse's boundary point (2,) m whose outward normal is at angle ``phi``."""
     c, s = math.cos(phi), math.sin(phi)
@@ -92,30 +119,37 @@ def ellipse_contact(
         raise ValueError("give exactly one of radius and finger_axes")
     cx, cy = float(centre[0]), float(centre[1])
 
-    def f_derivs(phi: Array | float) -> tuple[Array, Array, Array]:
-        h, h1, h2 = ellipse_support(a, b, phi)
-        cs, sn = np.cos(phi), np.sin(phi)
+    def f_derivs(phi: float) -> tuple[float, float, float]:
+        h, h1, h2 = _support_scalar(a, b, phi)
+        cs, sn = math.cos(phi), math.sin(phi)
         f = cx * cs + cy * sn - h
         f1 = -cx * sn + cy * cs - h1
         f2 = -cx * cs - cy * sn - h2
         if finger_axes is not None:  # h_B(-n) = h_B(n): an ellipse is centrally symmetric
-            k, k1, k2 = ellipse_support(finger_axes[0], finger_axes[1], np.asarray(phi) - finger_angle)
+            k, k1, k2 = _support_scalar(finger_axes[0], finger_axes[1], phi - finger_angle)
             f, f1, f2 = f - k, f1 - k1, f2 - k2
         else:  # a disc's support function is its radius in every direction
             f = f - radius
         return f, f1, f2
 
-    grid = 2 * math.pi * np.arange(GRID) / GRID
-    phi = float(grid[int(np.argmax(f_derivs(grid)[0]))])
+    # the grid: f on GRID directions (numpy; the object's terms are the model's constants)
+    cs, sn, h = _grid_support(float(a), float(b))
+    f_grid = cx * cs + cy * sn - h
+    if finger_axes is not None:
+        grid = 2 * math.pi * np.arange(GRID) / GRID
+        f_grid = f_grid - ellipse_support(finger_axes[0], finger_axes[1], grid - finger_angle)[0]
+    else:
+        f_grid = f_grid - radius
+    phi = 2 * math.pi * int(np.argmax(f_grid)) / GRID
     for _ in range(NEWTON_STEPS):
         _, f1, f2 = f_derivs(phi)
         if f2 >= 0:  # not concave here (never seen near a maximum): keep the angle
             break
-        step = float(f1 / f2)
+        step = f1 / f2
         phi -= step
         if abs(step) < 1e-14:
             break
-    f = float(f_derivs(phi)[0])
+    f = f_derivs(phi)[0]
     n = np.array([math.cos(phi), math.sin(phi)])
     p_a = _support_point(a, b, phi)
     if radius is not None:

@@ -6,8 +6,6 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-
 from pushpose.scenario import Scenario
 
 from .stepping import PushRun
@@ -27,9 +25,13 @@ def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = No
     dt = run.dt
     steps = run.n_steps if steps is None else min(steps, run.n_steps)
     fb = run.fbody
+    step_space = run.step_space
+    path = run.P.tolist()  # Python floats, as the push sets the velocity (same values)
     start = time.process_time()
     for k in range(1, steps + 1):
         run.k = k
-        fb.velocity = tuple((run.P[k] - np.asarray(fb.position)) / dt)
-        run.step_space(dt)
+        fx, fy = fb.position
+        px, py = path[k]
+        fb.velocity = ((px - fx) / dt, (py - fy) / dt)
+        step_space(dt)
     return (time.process_time() - start) / steps
