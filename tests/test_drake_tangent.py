@@ -192,3 +192,57 @@ def test_ellipse_pushes_agree_with_the_analytic_model(name, sample, bound):
     err = agreement(ref, traj.to_dataframe())
     assert err["u_max_deg"] < bound
     assert traj.contact.all()  # the finger never loses the object (the old walls lost it)
+
+
+@pytest.mark.parametrize("name", ["disc-ellipse", "ellipse-ellipse"])
+def test_the_tangent_walls_welded_bodies_add_no_mass(name):
+    # oracle: the same plant without them. The tangent box (and an elliptic finger's sphere)
+    # sit on massless bodies welded to the object (the finger), so that re-posing them is a
+    # frame parameter, not a new geometry; the mass matrix must be the one of walls = "convex",
+    # which registers its walls on the object body itself (same joints, same state)
+    pytest.importorskip("pydrake")
+    import pushpose
+    from pushpose.engines.drake.backend import _Stepper, model_for
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / f"{name}.toml")
+    mats = []
+    for walls in ("tangent", "convex"):
+        pm, _ = model_for(sc, pushpose.make_backend("drake", walls=walls).settings_for(sc))
+        st = _Stepper(pm)
+        x = st.qv()
+        x[: st.nq] += np.linspace(0.01, 0.03, st.nq)  # a pose off the origin, turned
+        st.set_qv(x)
+        mats.append(pm.plant.CalcMassMatrix(st.pctx))
+        if walls == "tangent":
+            assert pm.tangent.wall_body.default_mass() == 0.0
+    assert mats[0].shape == mats[1].shape
+    assert np.array_equal(mats[0], mats[1])
+
+
+def test_re_posing_twice_at_the_same_state_sets_nothing():
+    # placing the tangent frame for a state it already holds must not set the parameter
+    # again (that would discard the evaluated step and its contact results before the
+    # read-out); a new state sets it once
+    pytest.importorskip("pydrake")
+    import pushpose
+    from pushpose.engines.drake.backend import _Stepper, model_for
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / "disc-ellipse.toml")
+    pm, _ = model_for(sc, pushpose.make_backend("drake").settings_for(sc))
+    frame, calls = pm.tangent.wall_frame, []
+
+    class Counting:
+        def SetPoseInParentFrame(self, ctx, X):  # Drake's name
+            calls.append(X)
+            frame.SetPoseInParentFrame(ctx, X)
+
+    pm.tangent.wall_frame = Counting()
+    st = _Stepper(pm)
+    st.evaluate()
+    st.contact_results()  # the read-out places the frame again, for the same state
+    assert len(calls) == 1
+    x = st.qv()
+    x[pm.finger_q] += 1e-4
+    st.set_qv(x)
+    st.evaluate()
+    assert len(calls) == 2

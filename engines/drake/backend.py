@@ -120,7 +120,7 @@ class _Stepper:
         self.tangent_phi = math.nan  # the last contact normal's angle in the object frame, rad
         self._placed_for: tuple[float, ...] | None = None  # the poses the frames were set for
 
-    def place_tangent(self) -> None:
+    def place_tangent(self, x: Array | None = None) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
         with the finger in the current state (and an elliptic finger's sphere where its point
         nearest the box is the finger's contact point), so Drake's closed-form box-sphere
@@ -129,11 +129,13 @@ class _Stepper:
         on massless bodies welded at frames whose poses are set here
         (``FixedOffsetFrame.SetPoseInParentFrame``); when the object's and the finger's poses
         are those of the last call, bit for bit, the frames already hold their poses and
-        nothing is set (setting a parameter would discard Drake's cached results)."""
+        nothing is set (setting a parameter would discard Drake's cached results). ``x``: the
+        context's state [q; v] when the caller has it (read from the context otherwise)."""
         tw = self.pm.tangent
         if tw is None or self.pm.finger_q < 0:
             return
-        x = self.qv()
+        if x is None:
+            x = self.qv()
         ox, oy, oth = get_pose(self.pm, x)
         fq = self.pm.finger_q
         fx, fy, fth = float(x[fq]), float(x[fq + 1]), float(x[fq + 2])
@@ -142,7 +144,7 @@ class _Stepper:
             return
         co, so = math.cos(oth), math.sin(oth)
         dx, dy = fx - ox, fy - oy
-        centre = np.array([co * dx + so * dy, -so * dx + co * dy])  # finger centre, object frame
+        centre = (co * dx + so * dy, -so * dx + co * dy)  # finger centre, object frame
         fr = ellipse_contact(
             tw.a,
             tw.b,
@@ -151,16 +153,20 @@ class _Stepper:
             finger_axes=tw.finger_axes,
             finger_angle=tw.finger_angle + fth - oth,
         )
-        n = fr.normal
-        self.tangent_phi = math.atan2(n[1], n[0])
-        # the box's local y points inward (-n), x along the tangent, outer face through the point
-        p = fr.point_object - 0.5 * WALL_THICKNESS * n
+        n0, n1 = float(fr.normal[0]), float(fr.normal[1])
+        self.tangent_phi = math.atan2(n1, n0)
+        # the box's local y points inward (-n), x along the tangent, outer face through the
+        # point (element by element what numpy's point - (thickness / 2) n computes)
+        half = 0.5 * WALL_THICKNESS
+        po = fr.point_object
         X_BW = RigidTransform(
-            RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi), [p[0], p[1], 0.0]
+            RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi),
+            [float(po[0]) - half * n0, float(po[1]) - half * n1, 0.0],
         )
         tw.wall_frame.SetPoseInParentFrame(self.pctx, X_BW)
         if tw.finger_radius is None:  # the sphere's centre, object -> world -> finger frame
-            q = fr.point_finger + tw.sphere_radius * n
+            r, pf = tw.sphere_radius, fr.point_finger
+            q = (float(pf[0]) + r * n0, float(pf[1]) + r * n1)
             wx, wy = ox + co * q[0] - so * q[1] - fx, oy + so * q[0] + co * q[1] - fy
             cf, sf = math.cos(fth), math.sin(fth)
             X_FG = RigidTransform([cf * wx + sf * wy, -sf * wx + cf * wy, 0.0])
@@ -175,9 +181,10 @@ class _Stepper:
         """Set the state [q; v] (through the context, so Drake's caches are invalidated)."""
         self.pctx.get_mutable_discrete_state_vector().SetFromVector(x)
 
-    def evaluate(self) -> Any:
-        """The next discrete state (not applied), caching this step's contact results."""
-        self.place_tangent()
+    def evaluate(self, x: Array | None = None) -> Any:
+        """The next discrete state (not applied), caching this step's contact results; ``x``
+        the context's state when the caller has it (see :meth:`place_tangent`)."""
+        self.place_tangent(x)
         return self.plant.EvalUniquePeriodicDiscreteUpdate(self.pctx)
 
     def apply(self, values: Any, t: float) -> None:
@@ -469,19 +476,22 @@ class _PushRun(ContactRows):
             h_min = min(h_min, h)
             ts = t_a + h * np.arange(n_sub)
             targets = self.motion.position(ts + h)
+            # the state is written once a step, with the finger's velocity for that step: the
+            # state a step reaches is only read (never evaluated) before the next step's
+            # velocity goes in, so it is set in the context at the end of the row
+            xn = st.qv()
             for k in range(n_sub):
-                xv = st.qv()
-                xv[fv : fv + 2] = (targets[k] - xv[fq : fq + 2]) / h
-                xv[fv + 2] = 0.0
-                st.set_qv(xv)
-                values = st.evaluate()
+                xn[fv : fv + 2] = (targets[k] - xn[fq : fq + 2]) / h
+                xn[fv + 2] = 0.0
+                st.set_qv(xn)
+                values = st.evaluate(xn)
                 if k == 0:
                     self.record(i, t_a, max_pen)
-                st.apply(values, float(ts[k] + h))
+                xn = values.get_vector(0).CopyToVector()
+                st.ctx.SetTime(float(ts[k] + h))
                 steps += 1
-                xn = st.qv()
                 track_max = max(track_max, math.hypot(xn[fq] - targets[k][0], xn[fq + 1] - targets[k][1]))
-            xn = st.qv()
+            st.set_qv(xn)
             if not np.all(np.isfinite(xn)):
                 raise BackendError(
                     f"the Drake state is not finite at t = {t_out[i + 1]:.6g} s",

@@ -83,13 +83,22 @@ def _support_scalar(a: float, b: float, phi: float) -> tuple[float, float, float
     return h, h1, h2
 
 
+#: The grid's directions, rad, (GRID,) (read-only).
+_GRID_ANGLES = 2 * math.pi * np.arange(GRID) / GRID
+_GRID_ANGLES.flags.writeable = False
+
+
+def _support_h(a: float, b: float, phi: Array) -> Array:
+    """:func:`ellipse_support`'s value alone (the same operations), m, shaped like ``phi``."""
+    c, s = np.cos(phi), np.sin(phi)
+    return np.sqrt((a * c) ** 2 + (b * s) ** 2)
+
+
 @functools.lru_cache(maxsize=64)
 def _grid_support(a: float, b: float) -> tuple[Array, Array, Array]:
     """(cos, sin, support function) of the ellipse on the ``GRID`` directions (each (GRID,)),
     a model's constants (read-only arrays)."""
-    grid = 2 * math.pi * np.arange(GRID) / GRID
-    h = ellipse_support(a, b, grid)[0]
-    out = (np.cos(grid), np.sin(grid), h)
+    out = (np.cos(_GRID_ANGLES), np.sin(_GRID_ANGLES), _support_h(a, b, _GRID_ANGLES))
     for v in out:
         v.flags.writeable = False
     return out
@@ -105,7 +114,7 @@ def _support_point(a: float, b: float, phi: float) -> Array:
 def ellipse_contact(
     a: float,
     b: float,
-    centre: Array,
+    centre: Array | tuple[float, float],
     *,
     radius: float | None = None,
     finger_axes: tuple[float, float] | None = None,
@@ -136,8 +145,7 @@ def ellipse_contact(
     cs, sn, h = _grid_support(float(a), float(b))
     f_grid = cx * cs + cy * sn - h
     if finger_axes is not None:
-        grid = 2 * math.pi * np.arange(GRID) / GRID
-        f_grid = f_grid - ellipse_support(finger_axes[0], finger_axes[1], grid - finger_angle)[0]
+        f_grid = f_grid - _support_h(finger_axes[0], finger_axes[1], _GRID_ANGLES - finger_angle)
     else:
         f_grid = f_grid - radius
     phi = 2 * math.pi * int(np.argmax(f_grid)) / GRID

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from pushpose.engines.contact_rows import EllipseLookup
 from pushpose.geometry import ObjectShape, PolygonShape
 
 __all__ = [
@@ -53,17 +54,19 @@ def feature_name(obj: ObjectShape, s: float) -> str:
 
 
 def smooth_contact(
-    obj, finger, fx: float, fy: float, bx: float, by: float, ang: float
+    obj, finger, fx: float, fy: float, bx: float, by: float, ang: float, look: EllipseLookup | None = None
 ) -> tuple[float, float]:
-    """(u deg, s m) of the true ellipse's point nearest the finger centre at these poses.
+    """(u deg, s m) of the true ellipse's point nearest the finger centre at these poses;
+    ``look``: the ellipse's :class:`~pushpose.engines.contact_rows.EllipseLookup` (the same
+    ``s``, cheaper), else the shape's own ``s_of_point``.
 
     The engine's polygon has facet normals, which would quantise u by up to half a
     facet's turn; the poses are the engine's, only the readout uses the true shape.
     """
     c, s = math.cos(ang), math.sin(ang)
     rel = (fx - bx, fy - by)
-    local = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]])
-    s_c = float(obj.s_of_point(local))
+    lx, ly = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]
+    s_c = look.s_of_point(lx, ly) if look is not None else float(obj.s_of_point(np.array([lx, ly])))
     p = obj.point(s_c)
     wx = bx + c * p[0] - s * p[1]
     wy = by + s * p[0] + c * p[1]

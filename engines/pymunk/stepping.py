@@ -7,7 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from pushpose.geometry import PolygonShape
+from pushpose.engines.contact_rows import LOOKUP_MAX_VERTICES, EllipseLookup, PolygonLookup
+from pushpose.geometry import EllipseShape, PolygonShape
 from pushpose.trajectory import Event, Trajectory
 
 from .checks import (
@@ -78,6 +79,9 @@ class PushRun(PushSpace):
         body, fbody = self.body, self.fbody
         obj, finger = self.obj, self.finger
         is_poly = isinstance(obj, PolygonShape)
+        # the read-out's s in Python floats (the same numbers as the shape's numpy methods)
+        poly_look = PolygonLookup(obj) if is_poly and len(obj.vertices) <= LOOKUP_MAX_VERTICES else None
+        ellipse_look = EllipseLookup(obj) if isinstance(obj, EllipseShape) else None
         verts = [(float(v[0]), float(v[1])) for v in obj.vertices] if is_poly else []
         max_pen = float(self.settings["max_penetration"])
         fangle = float(finger.angle)
@@ -209,9 +213,15 @@ class PushRun(PushSpace):
                 if touching:
                     if is_poly:
                         u_out[i] = u_last
-                        s_out[i] = float(obj.s_of_point(np.array([lx, ly])))
+                        s_out[i] = (
+                            poly_look.s_of_point(lx, ly)
+                            if poly_look is not None
+                            else float(obj.s_of_point(np.array([lx, ly])))
+                        )
                     else:
-                        u_true, s_out[i] = smooth_contact(self.obj, self.finger, fx, fy, bx, by, ang)
+                        u_true, s_out[i] = smooth_contact(
+                            self.obj, self.finger, fx, fy, bx, by, ang, ellipse_look
+                        )
                         u_out[i] = u_last + math.remainder(u_true - u_last, 360.0)
                     mode_out[i] = mode
                 else:
