@@ -480,8 +480,9 @@ class _PushRun(ContactRows):
             # state a step reaches is only read (never evaluated) before the next step's
             # velocity goes in, so it is set in the context at the end of the row
             xn = st.qv()
-            for k in range(n_sub):
-                xn[fv : fv + 2] = (targets[k] - xn[fq : fq + 2]) / h
+            for k, (tx, ty) in enumerate(targets.tolist()):  # the same values as Python floats
+                xn[fv] = (tx - xn[fq]) / h
+                xn[fv + 1] = (ty - xn[fq + 1]) / h
                 xn[fv + 2] = 0.0
                 st.set_qv(xn)
                 values = st.evaluate(xn)
@@ -490,7 +491,7 @@ class _PushRun(ContactRows):
                 xn = values.get_vector(0).CopyToVector()
                 st.ctx.SetTime(float(ts[k] + h))
                 steps += 1
-                track_max = max(track_max, math.hypot(xn[fq] - targets[k][0], xn[fq + 1] - targets[k][1]))
+                track_max = max(track_max, math.hypot(xn[fq] - tx, xn[fq + 1] - ty))
             st.set_qv(xn)
             if not np.all(np.isfinite(xn)):
                 raise BackendError(

@@ -11,6 +11,7 @@ Also writes, per case, a SHA-256 of the push's trajectory (every array and meta[
 that two code versions' pushes can be compared bit for bit.
 
 Run: .venv/bin/python reports/engines/overhead-probes/measure.py OUT.json REPEATS ENGINE[:RECIPE]...
+     [--extra=SCENARIO]...
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+import pushpose
 from pushpose.registry import get_backend
 from pushpose.studies import scorecard as sc_mod
 
@@ -43,6 +45,8 @@ def trajectory_hash(traj) -> str:
 
 
 def main(argv: list[str]) -> int:
+    extra = [a.split("=", 1)[1] for a in argv if a.startswith("--extra=")]
+    argv = [a for a in argv if not a.startswith("--extra=")]
     out, repeats, cases = Path(argv[0]), int(argv[1]), argv[2:]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout
     dirty = bool(
@@ -53,10 +57,13 @@ def main(argv: list[str]) -> int:
     doc = {
         "command": " ".join([".venv/bin/python reports/engines/overhead-probes/measure.py", *argv]),
         "commit": commit.strip() + ("-dirty" if dirty else ""),
+        "pushpose": str(Path(pushpose.__file__).parent),  # which code ran (the base tree or this one)
         "load_before": os.getloadavg(),
         "rows": [],
     }
     probes = {key: sc_mod.overhead_probe(name, s0) for key, name, s0 in sc_mod.OVERHEAD_PROBES}
+    for name in extra:  # --extra=SCENARIO: one more probe, at the probes' s0
+        probes[f"overhead_{name}"] = sc_mod.overhead_probe(name, sc_mod.OVERHEAD_PROBES[0][2])
     for case in cases:
         engine, _, recipe_name = case.partition(":")
         recipe = next(r for r in sc_mod.recipes_for(engine) if r.name == (recipe_name or "default"))
