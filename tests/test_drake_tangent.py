@@ -246,3 +246,27 @@ def test_re_posing_twice_at_the_same_state_sets_nothing():
     st.set_qv(x)
     st.evaluate()
     assert len(calls) == 2
+
+
+def test_a_cached_model_pushes_as_a_fresh_one():
+    # oracle: the same push on a freshly built model. The built diagram is kept per process
+    # (model_for -> cached_model) and every push makes its own context from it, so a push on
+    # the cached model must equal one on a new build bit for bit
+    pytest.importorskip("pydrake")
+    import dataclasses
+
+    import pushpose
+    from pushpose.engines.drake import backend, model
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / "disc-ellipse.toml")
+    sc = dataclasses.replace(sc.replace_value("start.s0", 0.05), sweep=None)
+    sim = pushpose.make_backend("drake")
+    settings = sim.settings_for(sc)
+    a, _ = backend.model_for(sc, settings)
+    b, _ = backend.model_for(sc, settings)
+    assert a.plant is b.plant and a.tangent is not b.tangent  # shared diagram, own copies
+    cached = sim._simulate(sc, settings)
+    model._MODELS.clear()  # the next push builds its model afresh
+    fresh = sim._simulate(sc, settings)
+    for k in ("finger", "pose", "u", "s", "normal_force"):
+        assert np.array_equal(getattr(cached, k), getattr(fresh, k)), k

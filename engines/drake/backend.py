@@ -35,7 +35,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from pushpose.engines.common import EngineSimulator, speed_limit
 from pushpose.engines.contact_rows import ContactRows
-from pushpose.engines.drake.model import DrakeModel, build_model
+from pushpose.engines.drake.model import DrakeModel, cached_model
 from pushpose.engines.drake.settings import BODY_Z, SETTINGS, WALL_THICKNESS
 from pushpose.engines.drake.tangent import ellipse_contact
 from pushpose.errors import BackendError
@@ -62,13 +62,14 @@ def _drake_version() -> str:
 
 
 def model_for(scenario: Scenario, settings: Mapping[str, Any]) -> tuple[DrakeModel, ObjectShape]:
-    """The built push model of ``scenario`` with full ``settings``, and its object shape."""
+    """The built push model of ``scenario`` with full ``settings`` (built once per process for
+    its content, :func:`~pushpose.engines.drake.model.cached_model`), and its object shape."""
     obj = make_object(scenario.object, file=scenario.source)
     pressure = scenario_pressure(scenario, obj)
     # the step: the largest not above dt that divides the output interval
     out_dt = float(scenario.output_dt)
     step = out_dt / max(1, math.ceil(out_dt / float(settings["dt"]) - 1e-9))
-    pm = build_model(
+    pm = cached_model(
         obj,
         {**settings, "dt": step},
         mass=scenario.object.mass,

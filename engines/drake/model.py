@@ -33,11 +33,14 @@ Bodies and joints (:func:`build_model`):
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
+import pickle
 import tempfile
+from collections import OrderedDict
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -86,7 +89,7 @@ from pushpose.errors import BackendError
 from pushpose.geometry import DiscFinger, EllipseFinger, EllipseShape, Finger, ObjectShape
 from pushpose.pressure import SupportPressure
 
-__all__ = ["DrakeModel", "build_model"]
+__all__ = ["DrakeModel", "build_model", "cached_model"]
 
 # Drake warns on every build that a rigid half-space takes no part in deformable contact
 # (there is none here); keep its warnings out of the harness's output, errors still show.
@@ -517,3 +520,52 @@ def build_model(
         tmpdir=tmp,
         tangent=tangent_walls,
     )
+
+
+#: Built push models of this process by content key, most recent last (see cached_model).
+_MODELS: OrderedDict[str, DrakeModel] = OrderedDict()
+#: How many built models cached_model keeps.
+MODEL_CACHE_SIZE = 4
+
+
+def cached_model(
+    shape: ObjectShape,
+    settings: Mapping[str, Any],
+    *,
+    mass: float,
+    plane_mu: float,
+    g: float,
+    finger: Finger | None,
+    contact_mu: float,
+    pressure: SupportPressure | None = None,
+) -> DrakeModel:
+    """:func:`build_model` once per process for each distinct content of its arguments (the
+    pickled shape, finger, pressure, every setting and the numbers), as the MuJoCo backend
+    caches its compiled models. A Drake diagram holds no state: every push makes its own
+    context from it, so the samples of a sweep share one model (building it, about 150
+    geometries, costs a tenth of a push). Handed out as a shallow copy whose
+    :class:`TangentWalls` is a copy too, so a caller replacing a field leaves the cache as built."""
+    key = hashlib.sha256(
+        pickle.dumps(
+            (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure),
+            protocol=pickle.HIGHEST_PROTOCOL,
+        )
+    ).hexdigest()
+    pm = _MODELS.get(key)
+    if pm is None:
+        pm = build_model(
+            shape,
+            settings,
+            mass=mass,
+            plane_mu=plane_mu,
+            g=g,
+            finger=finger,
+            contact_mu=contact_mu,
+            pressure=pressure,
+        )
+        _MODELS[key] = pm
+        while len(_MODELS) > MODEL_CACHE_SIZE:
+            _MODELS.popitem(last=False)
+    else:
+        _MODELS.move_to_end(key)
+    return replace(pm, tangent=None if pm.tangent is None else replace(pm.tangent))

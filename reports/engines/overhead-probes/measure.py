@@ -69,6 +69,11 @@ def main(argv: list[str]) -> int:
         recipe = next(r for r in sc_mod.recipes_for(engine) if r.name == (recipe_name or "default"))
         for key, probe in probes.items():
             runs = [sc_mod._overhead(recipe, probe) for _ in range(repeats)]
+            if runs[0].get("note"):  # not modelled, or failed: the reason instead of figures
+                row = {"engine": engine, "recipe": recipe.name, "probe": key, "note": runs[0]["note"]}
+                print(json.dumps(row), flush=True)
+                doc["rows"].append(row)
+                continue
             cpu = min(r["cpu_s"] for r in runs)
             raw = min(r["raw_step_s"] for r in runs)
             steps = runs[0]["steps"]
