@@ -42,7 +42,7 @@ def main(argv: list[str]) -> int:
     print(
         "| engine | recipe | probe | steps | "
         + " | ".join(f"{p}: push CPU / raw step / overhead" for p in prefixes)
-        + f" | trajectory ({' = '.join(prefixes)}) |"
+        + " | trajectory (the sides that ran it) |"
     )
     print("|---|---|---|---|" + "---|" * len(prefixes) + "---|")
     keys = sorted(set().union(*(rows.keys() for rows, _ in sides)))
@@ -57,7 +57,7 @@ def main(argv: list[str]) -> int:
             steps = r["steps"]
             cells.append(f"{cpu:.3f} s / {raw * 1e6:.1f} µs / **{cpu / (r['steps'] * raw):.2f}×**")
             hashes.append(r["hash"])
-        same = len(hashes) == len(sides) and all(h == hashes[0] and len(h) == 1 for h in hashes)
+        same = len(hashes) > 1 and all(h == hashes[0] and len(h) == 1 for h in hashes)
         print(
             f"| {key[0]} | {key[1]} | {key[2]} | {steps} | "
             + " | ".join(cells)
