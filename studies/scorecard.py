@@ -282,7 +282,11 @@ def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
     if not steps:
         out["note"] = "the backend reports no step count (meta['steps'])"
         return out
-    raw = min(float(cls.raw_step_seconds(scenario, **settings)) for _ in range(OVERHEAD_REPEATS))
+    try:  # a timer that fails is a figure we cannot give, said in the table, as a failed push
+        raw = min(float(cls.raw_step_seconds(scenario, **settings)) for _ in range(OVERHEAD_REPEATS))
+    except Exception as exc:
+        out["note"] = f"raw step timing failed: {type(exc).__name__}: {exc}"
+        return out
     out["raw_step_s"] = raw
     out["overhead"] = cpu / (float(steps) * raw)
     return out

@@ -218,3 +218,17 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     with pytest.raises(ScenarioError, match="scorecard:begin"):
         sc_mod.run_scorecard(tmp_path / "c", engines=["pymunk"], quick=True, docs=no_marks)
     assert not (tmp_path / "c" / "scorecard.json").exists()
+
+
+def test_a_failing_raw_timer_is_a_note_not_a_crash(monkeypatch):
+    # a 25-minute run must not die on one recipe's timer: the cell says why, as for a push
+    from pushpose.registry import get_backend
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(get_backend("pymunk"), "raw_step_seconds", classmethod(boom))
+    r = sc_mod.recipes_for("pymunk")[0]
+    o = sc_mod._overhead(r, sc_mod.overhead_probe("figure5-triangle", 0.05))
+    assert math.isnan(o["overhead"]) and o["note"] == "raw step timing failed: RuntimeError: boom"
+    assert o["steps"] > 0  # the push itself ran
