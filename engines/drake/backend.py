@@ -120,6 +120,9 @@ class _Stepper:
         self.nq = self.plant.num_positions()
         self.tangent_phi = math.nan  # the last contact normal's angle in the object frame, rad
         self._placed_for: tuple[float, ...] | None = None  # the poses the frames were set for
+        #: when a list, :meth:`evaluate` appends what each step's evaluation is given (the
+        #: state and the tangent frames' poses), for :meth:`replay_seconds`
+        self.recorded: list[tuple[Array, Any, Any]] | None = None
 
     def place_tangent(self, x: Array | None = None) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
@@ -186,7 +189,30 @@ class _Stepper:
         """The next discrete state (not applied), caching this step's contact results; ``x``
         the context's state when the caller has it (see :meth:`place_tangent`)."""
         self.place_tangent(x)
+        if self.recorded is not None:
+            tw = self.pm.tangent
+            wall = sphere = None
+            if tw is not None:
+                wall = tw.wall_frame.GetPoseInParentFrame(self.pctx)
+                if tw.finger_frame is not None:
+                    sphere = tw.finger_frame.GetPoseInParentFrame(self.pctx)
+            self.recorded.append((self.qv(), wall, sphere))
         return self.plant.EvalUniquePeriodicDiscreteUpdate(self.pctx)
+
+    def replay_seconds(self, recorded: list[tuple[Array, Any, Any]]) -> float:
+        """CPU time (s) of Drake's discrete update on each recorded step: the state and the
+        tangent frames' poses set as the push set them, then the update; nothing of the
+        backend's per-step Python (the contact frame, the read-out, the checks)."""
+        tw, plant, pctx = self.pm.tangent, self.plant, self.pctx
+        start = time.process_time()
+        for x, wall, sphere in recorded:
+            self.set_qv(x)
+            if wall is not None:
+                tw.wall_frame.SetPoseInParentFrame(pctx, wall)
+            if sphere is not None:
+                tw.finger_frame.SetPoseInParentFrame(pctx, sphere)
+            plant.EvalUniquePeriodicDiscreteUpdate(pctx)
+        return time.process_time() - start
 
     def apply(self, values: Any, t: float) -> None:
         self.set_qv(values.get_vector(0).value())
@@ -346,36 +372,27 @@ class DrakeSimulator(EngineSimulator):
         return _PushRun(pm, scenario, obj, settings).run()
 
     @classmethod
-    def raw_step_seconds(cls, scenario: Scenario, steps: int = 200, **overrides: Any) -> float:
-        """CPU time (s) of one step of Drake's own ``Simulator`` on the push model of
-        ``scenario`` (the finger moving at constant speed into the object, no Python per
-        step), the denominator of the scorecard's overhead. With tangent walls the frames
-        are placed once for the start, so the finger touches the wall as in the push (the
-        Simulator then keeps them there)."""
-        from pydrake.systems.analysis import Simulator
-
+    def raw_step_seconds(cls, scenario: Scenario, steps: int | None = None, **overrides: Any) -> float:
+        """CPU time (s) of one of Drake's own steps of the push of ``scenario``, the
+        denominator of the scorecard's overhead: the push runs once recording what each
+        step's evaluation is given (the state, with the step's finger velocity, and the
+        tangent frames' poses), then Drake's discrete update is timed on those steps (the
+        first ``steps``, default all) with nothing of the backend's per-step Python between
+        them. The same model on the same states: the first steps of a ``Simulator`` run from
+        the start, the earlier timer, cost more or less than the push's mean step by recipe
+        (``reports/engines/overhead-probes``)."""
         sim = cls(**overrides)
         settings = sim.settings_for(scenario)
         pm, obj = model_for(scenario, settings)
+        run = _PushRun(pm, scenario, obj, settings)
+        run.st.recorded = []
+        run.run()
+        recorded = run.st.recorded if steps is None else run.st.recorded[:steps]
         st = _Stepper(pm)
-        finger = make_finger(scenario.finger)
-        u0 = float(finger.u_internal(scenario.start.u0))
-        x = st.qv()
-        set_pose(pm, x, initial_pose(finger, obj, scenario.start.s0, u0))
-        if pm.z_q >= 0:  # a plate exactly on the compliant floor's surface aborts Drake
-            x[pm.z_q] = -min_depth(pm, scenario, settings)
-        x[st.nq + pm.finger_v : st.nq + pm.finger_v + 2] = FingerMotion.from_segments(
-            scenario.motion
-        ).velocity(np.array([0.5]))[0]
-        st.set_qv(x)
-        st.place_tangent()
-        simulator = Simulator(pm.diagram, st.ctx)
-        simulator.Initialize()
-        dt = float(pm.plant.time_step())
-        simulator.AdvanceTo(10 * dt)  # warm caches
-        start = time.process_time()
-        simulator.AdvanceTo((10 + steps) * dt)
-        return (time.process_time() - start) / steps
+        if not recorded:
+            raise BackendError("the push recorded no step to time", kind="numerical")
+        st.replay_seconds(recorded[:10])  # warm Drake's caches
+        return st.replay_seconds(recorded) / len(recorded)
 
 
 class _PushRun(ContactRows):
