@@ -4,7 +4,7 @@ The overhead of a backend is its push time divided by (steps x raw step time of 
 model): how much the Python glue, read-out and checks add to the engine's own stepping.
 The raw step time is each backend class's own ``raw_step_seconds(scenario, steps=...,
 **settings)`` classmethod (``pushpose.engines.NAME.timing`` for MuJoCo, pymunk and Bullet,
-the Drake backend's ``Simulator``), the one mechanism ``pushpose scorecard`` uses too.
+the Drake backend's replay of the push's own steps), the one mechanism ``pushpose scorecard`` uses too.
 """
 
 from __future__ import annotations

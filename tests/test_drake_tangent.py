@@ -270,3 +270,32 @@ def test_a_cached_model_pushes_as_a_fresh_one():
     fresh = sim._simulate(sc, settings)
     for k in ("finger", "pose", "u", "s", "normal_force"):
         assert np.array_equal(getattr(cached, k), getattr(fresh, k)), k
+
+
+def test_the_raw_step_timer_replays_the_push_s_own_steps():
+    # oracle: the push itself. raw_step_seconds times Drake's discrete update on the states
+    # and frame poses the push's steps were given; replaying them must give, step by step,
+    # the positions the push went on from (the next recorded state; only the finger's
+    # velocity is rewritten between steps), and one record per step the push counts
+    pytest.importorskip("pydrake")
+    import dataclasses
+
+    import pushpose
+    from pushpose.engines.drake import backend
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / "ellipse-ellipse.toml")
+    sc = dataclasses.replace(sc.replace_value("start.s0", 0.05), sweep=None)
+    settings = pushpose.make_backend("drake").settings_for(sc)
+    pm, obj = backend.model_for(sc, settings)
+    run = backend._PushRun(pm, sc, obj, settings)
+    run.st.recorded = []
+    traj = run.run()
+    rec = run.st.recorded
+    assert len(rec) == traj.meta["steps"]
+    st = backend._Stepper(pm)
+    nq = st.nq
+    for k in range(0, len(rec) - 1, 37):
+        st.replay_seconds([rec[k]])
+        nxt = pm.plant.EvalUniquePeriodicDiscreteUpdate(st.pctx).get_vector(0).CopyToVector()
+        assert np.array_equal(nxt[:nq], rec[k + 1][0][:nq]), k
+    assert backend.DrakeSimulator.raw_step_seconds(sc, steps=50) > 0
