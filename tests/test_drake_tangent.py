@@ -192,3 +192,110 @@ def test_ellipse_pushes_agree_with_the_analytic_model(name, sample, bound):
     err = agreement(ref, traj.to_dataframe())
     assert err["u_max_deg"] < bound
     assert traj.contact.all()  # the finger never loses the object (the old walls lost it)
+
+
+@pytest.mark.parametrize("name", ["disc-ellipse", "ellipse-ellipse"])
+def test_the_tangent_walls_welded_bodies_add_no_mass(name):
+    # oracle: the same plant without them. The tangent box (and an elliptic finger's sphere)
+    # sit on massless bodies welded to the object (the finger), so that re-posing them is a
+    # frame parameter, not a new geometry; the mass matrix must be the one of walls = "convex",
+    # which registers its walls on the object body itself (same joints, same state)
+    pytest.importorskip("pydrake")
+    import pushpose
+    from pushpose.engines.drake.backend import _Stepper, model_for
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / f"{name}.toml")
+    mats = []
+    for walls in ("tangent", "convex"):
+        pm, _ = model_for(sc, pushpose.make_backend("drake", walls=walls).settings_for(sc))
+        st = _Stepper(pm)
+        x = st.qv()
+        x[: st.nq] += np.linspace(0.01, 0.03, st.nq)  # a pose off the origin, turned
+        st.set_qv(x)
+        mats.append(pm.plant.CalcMassMatrix(st.pctx))
+        if walls == "tangent":
+            assert pm.tangent.wall_body.default_mass() == 0.0
+    assert mats[0].shape == mats[1].shape
+    assert np.array_equal(mats[0], mats[1])
+
+
+def test_re_posing_twice_at_the_same_state_sets_nothing():
+    # placing the tangent frame for a state it already holds must not set the parameter
+    # again (that would discard the evaluated step and its contact results before the
+    # read-out); a new state sets it once
+    pytest.importorskip("pydrake")
+    import pushpose
+    from pushpose.engines.drake.backend import _Stepper, model_for
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / "disc-ellipse.toml")
+    pm, _ = model_for(sc, pushpose.make_backend("drake").settings_for(sc))
+    frame, calls = pm.tangent.wall_frame, []
+
+    class Counting:
+        def SetPoseInParentFrame(self, ctx, X):  # Drake's name
+            calls.append(X)
+            frame.SetPoseInParentFrame(ctx, X)
+
+    pm.tangent.wall_frame = Counting()
+    st = _Stepper(pm)
+    st.evaluate()
+    st.contact_results()  # the read-out places the frame again, for the same state
+    assert len(calls) == 1
+    x = st.qv()
+    x[pm.finger_q] += 1e-4
+    st.set_qv(x)
+    st.evaluate()
+    assert len(calls) == 2
+
+
+def test_a_cached_model_pushes_as_a_fresh_one():
+    # oracle: the same push on a freshly built model. The built diagram is kept per process
+    # (model_for -> cached_model) and every push makes its own context from it, so a push on
+    # the cached model must equal one on a new build bit for bit
+    pytest.importorskip("pydrake")
+    import dataclasses
+
+    import pushpose
+    from pushpose.engines.drake import backend, model
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / "disc-ellipse.toml")
+    sc = dataclasses.replace(sc.replace_value("start.s0", 0.05), sweep=None)
+    sim = pushpose.make_backend("drake")
+    settings = sim.settings_for(sc)
+    a, _ = backend.model_for(sc, settings)
+    b, _ = backend.model_for(sc, settings)
+    assert a.plant is b.plant and a.tangent is not b.tangent  # shared diagram, own copies
+    cached = sim._simulate(sc, settings)
+    model._MODELS.clear()  # the next push builds its model afresh
+    fresh = sim._simulate(sc, settings)
+    for k in ("finger", "pose", "u", "s", "normal_force"):
+        assert np.array_equal(getattr(cached, k), getattr(fresh, k)), k
+
+
+def test_the_raw_step_timer_replays_the_push_s_own_steps():
+    # oracle: the push itself. raw_step_seconds times Drake's discrete update on the states
+    # and frame poses the push's steps were given; replaying them must give, step by step,
+    # the positions the push went on from (the next recorded state; only the finger's
+    # velocity is rewritten between steps), and one record per step the push counts
+    pytest.importorskip("pydrake")
+    import dataclasses
+
+    import pushpose
+    from pushpose.engines.drake import backend
+
+    sc = pushpose.load_scenario(ROOT / "scenarios" / "ellipse-ellipse.toml")
+    sc = dataclasses.replace(sc.replace_value("start.s0", 0.05), sweep=None)
+    settings = pushpose.make_backend("drake").settings_for(sc)
+    pm, obj = backend.model_for(sc, settings)
+    run = backend._PushRun(pm, sc, obj, settings)
+    run.st.recorded = []
+    traj = run.run()
+    rec = run.st.recorded
+    assert len(rec) == traj.meta["steps"]
+    st = backend._Stepper(pm)
+    nq = st.nq
+    for k in range(0, len(rec) - 1, 37):
+        st.replay_seconds([rec[k]])
+        nxt = pm.plant.EvalUniquePeriodicDiscreteUpdate(st.pctx).get_vector(0).CopyToVector()
+        assert np.array_equal(nxt[:nq], rec[k + 1][0][:nq]), k
+    assert backend.DrakeSimulator.raw_step_seconds(sc, steps=50) > 0

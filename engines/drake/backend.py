@@ -31,11 +31,14 @@ from typing import Any
 import numpy as np
 import pydrake
 from numpy.typing import NDArray
+from pydrake.math import RigidTransform, RotationMatrix
 
 from pushpose.engines.common import EngineSimulator, speed_limit
 from pushpose.engines.contact_rows import ContactRows
-from pushpose.engines.drake.model import DrakeModel, build_model
-from pushpose.engines.drake.settings import BODY_Z, SETTINGS, WALL_THICKNESS
+from pushpose.engines.drake.model import TANGENT_LENGTH, DrakeModel, cached_model
+from pushpose.engines.drake.settings import BODY_Z, SETTINGS, WALL_HALF, WALL_THICKNESS
+from pushpose.engines.drake.tangent import ellipse_contact
+from pushpose.engines.drake.walls import nearest_wall, on_edge
 from pushpose.errors import BackendError
 from pushpose.geometry import ObjectShape, initial_pose, make_finger, make_object
 from pushpose.motion import FingerMotion
@@ -60,13 +63,14 @@ def _drake_version() -> str:
 
 
 def model_for(scenario: Scenario, settings: Mapping[str, Any]) -> tuple[DrakeModel, ObjectShape]:
-    """The built push model of ``scenario`` with full ``settings``, and its object shape."""
+    """The built push model of ``scenario`` with full ``settings`` (built once per process for
+    its content, :func:`~pushpose.engines.drake.model.cached_model`), and its object shape."""
     obj = make_object(scenario.object, file=scenario.source)
     pressure = scenario_pressure(scenario, obj)
     # the step: the largest not above dt that divides the output interval
     out_dt = float(scenario.output_dt)
     step = out_dt / max(1, math.ceil(out_dt / float(settings["dt"]) - 1e-9))
-    pm = build_model(
+    pm = cached_model(
         obj,
         {**settings, "dt": step},
         mass=scenario.object.mass,
@@ -115,50 +119,51 @@ class _Stepper:
         if pm.actuation.size:
             self.plant.get_actuation_input_port().FixValue(self.pctx, pm.actuation)
         self.nq = self.plant.num_positions()
-        tw = pm.tangent
-        self.sg_ctx = None if tw is None else tw.scene_graph.GetMyMutableContextFromRoot(self.ctx)
         self.tangent_phi = math.nan  # the last contact normal's angle in the object frame, rad
-        self.wall_key: tuple[float, ...] = ()  # a polygon's wall: (edge or -1, heading, x, y)
+        self._placed_for: tuple[float, ...] | None = None  # the poses the frames were set for
+        #: when a list, :meth:`evaluate` appends what each step's evaluation is given (the
+        #: state and the tangent frames' poses, or a polygon's wall box), for :meth:`replay_seconds`
+        self.recorded: list[tuple[Array, Any, Any]] | None = None
+        tw = pm.tangent
+        #: a polygon's wall box: its key (edge or -1, heading, x, y) and (pose, size)
+        self.wall_key: tuple[float, ...] = ()
+        self.wall_box: tuple[Any, Any] | None = None
+        self.sg_ctx = None
+        if tw is not None and tw.outline is not None:
+            self.sg_ctx = tw.scene_graph.GetMyMutableContextFromRoot(self.ctx)
 
-    def place_tangent(self) -> None:
+    def place_tangent(self, x: Array | None = None) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
         with the finger in the current state (and an elliptic finger's sphere where its point
         nearest the box is the finger's contact point), so Drake's closed-form box-sphere
         query returns the exact normal, depth and witness points
-        (:func:`pushpose.engines.drake.tangent.ellipse_contact`). A polygon: the one box on
-        its edge or vertex nearest the finger (:func:`pushpose.engines.drake.walls.nearest_wall`),
-        re-posed only when that box moves (every step at a vertex)."""
+        (:func:`pushpose.engines.drake.tangent.ellipse_contact`). The box and the sphere are
+        on massless bodies welded at frames whose poses are set here
+        (``FixedOffsetFrame.SetPoseInParentFrame``); when the object's and the finger's poses
+        are those of the last call, bit for bit, the frames already hold their poses and
+        nothing is set (setting a parameter would discard Drake's cached results). ``x``: the
+        context's state [q; v] when the caller has it (read from the context otherwise).
+        A polygon: the one box on its edge or vertex nearest the finger
+        (:func:`pushpose.engines.drake.walls.nearest_wall`), moved with
+        ``SceneGraph.ChangeShape`` only when that box moves (every step at a vertex)."""
         tw = self.pm.tangent
         if tw is None or self.pm.finger_q < 0:
             return
-        from pydrake.geometry import Box
-        from pydrake.math import RigidTransform, RotationMatrix
-
-        from pushpose.engines.drake.model import TANGENT_LENGTH
-        from pushpose.engines.drake.tangent import ellipse_contact
-
-        x = self.qv()
+        if x is None:
+            x = self.qv()
         ox, oy, oth = get_pose(self.pm, x)
         fq = self.pm.finger_q
         fx, fy, fth = float(x[fq]), float(x[fq + 1]), float(x[fq + 2])
+        key = (ox, oy, oth, fx, fy, fth)
+        if key == self._placed_for:
+            return
         co, so = math.cos(oth), math.sin(oth)
         dx, dy = fx - ox, fy - oy
-        centre = np.array([co * dx + so * dy, -so * dx + co * dy])  # finger centre, object frame
         if tw.outline is not None:  # a polygon: the box of the nearest edge or vertex
-            from pushpose.engines.drake.settings import WALL_HALF
-            from pushpose.engines.drake.walls import nearest_wall, on_edge
-
-            if self.wall_key and self.wall_key[0] >= 0 and on_edge(tw.outline, self.wall_key[0], centre):
-                return  # an edge's box stays put while that edge is nearest
-            edge, (p3, heading, size) = nearest_wall(
-                tw.outline, centre, WALL_HALF, WALL_THICKNESS, TANGENT_LENGTH
-            )
-            key = (edge, float(heading), float(p3[0]), float(p3[1]))
-            if key != self.wall_key:
-                X_BW = RigidTransform(RotationMatrix.MakeZRotation(heading), p3)
-                tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, Box(*size), X_BW)
-                self.wall_key = key
+            self._place_polygon_box(np.array([co * dx + so * dy, -so * dx + co * dy]))
+            self._placed_for = key
             return
+        centre = (co * dx + so * dy, -so * dx + co * dy)  # finger centre, object frame
         fr = ellipse_contact(
             tw.a,
             tw.b,
@@ -167,20 +172,50 @@ class _Stepper:
             finger_axes=tw.finger_axes,
             finger_angle=tw.finger_angle + fth - oth,
         )
-        n = fr.normal
-        self.tangent_phi = math.atan2(n[1], n[0])
-        # the box's local y points inward (-n), x along the tangent, outer face through the point
-        p = fr.point_object - 0.5 * WALL_THICKNESS * n
+        n0, n1 = float(fr.normal[0]), float(fr.normal[1])
+        self.tangent_phi = math.atan2(n1, n0)
+        # the box's local y points inward (-n), x along the tangent, outer face through the
+        # point (element by element what numpy's point - (thickness / 2) n computes)
+        half = 0.5 * WALL_THICKNESS
+        po = fr.point_object
         X_BW = RigidTransform(
-            RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi), [p[0], p[1], 0.0]
+            RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi),
+            [float(po[0]) - half * n0, float(po[1]) - half * n1, 0.0],
         )
-        tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, tw.box, X_BW)
+        tw.wall_frame.SetPoseInParentFrame(self.pctx, X_BW)
         if tw.finger_radius is None:  # the sphere's centre, object -> world -> finger frame
-            q = fr.point_finger + float(tw.finger_sphere.radius()) * n
+            r, pf = tw.sphere_radius, fr.point_finger
+            q = (float(pf[0]) + r * n0, float(pf[1]) + r * n1)
             wx, wy = ox + co * q[0] - so * q[1] - fx, oy + so * q[0] + co * q[1] - fy
             cf, sf = math.cos(fth), math.sin(fth)
             X_FG = RigidTransform([cf * wx + sf * wy, -sf * wx + cf * wy, 0.0])
-            tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, self.pm.finger_id, tw.finger_sphere, X_FG)
+            tw.finger_frame.SetPoseInParentFrame(self.pctx, X_FG)
+        self._placed_for = key
+
+    def _place_polygon_box(self, centre: Array) -> None:
+        """Move a polygon's one wall box onto the edge or vertex nearest the finger centre
+        ``centre`` ((2,) m, object frame), unless it is there already."""
+        tw = self.pm.tangent
+        if self.wall_key and self.wall_key[0] >= 0 and on_edge(tw.outline, self.wall_key[0], centre):
+            return  # an edge's box stays put while that edge is nearest
+        edge, (p3, heading, size) = nearest_wall(
+            tw.outline, centre, WALL_HALF, WALL_THICKNESS, TANGENT_LENGTH
+        )
+        wall_key = (edge, float(heading), float(p3[0]), float(p3[1]))
+        if wall_key != self.wall_key:
+            X_BW = RigidTransform(RotationMatrix.MakeZRotation(heading), p3)
+            self._change_box((X_BW, size))
+            self.wall_key = wall_key
+
+    def _change_box(self, box: tuple[Any, Any]) -> None:
+        """Re-register a polygon's wall box as ``box``: (its pose in the object frame, its
+        size (3,) m); :attr:`wall_box` then is that very tuple."""
+        from pydrake.geometry import Box
+
+        tw = self.pm.tangent
+        X_BW, size = box
+        tw.scene_graph.ChangeShape(self.sg_ctx, tw.source_id, tw.box_id, Box(*size), X_BW)
+        self.wall_box = box
 
     def qv(self) -> Array:
         """The full state [q; v] (a copy)."""
@@ -190,10 +225,40 @@ class _Stepper:
         """Set the state [q; v] (through the context, so Drake's caches are invalidated)."""
         self.pctx.get_mutable_discrete_state_vector().SetFromVector(x)
 
-    def evaluate(self) -> Any:
-        """The next discrete state (not applied), caching this step's contact results."""
-        self.place_tangent()
+    def evaluate(self, x: Array | None = None) -> Any:
+        """The next discrete state (not applied), caching this step's contact results; ``x``
+        the context's state when the caller has it (see :meth:`place_tangent`)."""
+        self.place_tangent(x)
+        if self.recorded is not None:
+            tw = self.pm.tangent
+            wall = sphere = None
+            if tw is not None and tw.outline is not None:
+                wall = self.wall_box  # a polygon's box: (pose, size), changed rarely
+            elif tw is not None:
+                wall = tw.wall_frame.GetPoseInParentFrame(self.pctx)
+                if tw.finger_frame is not None:
+                    sphere = tw.finger_frame.GetPoseInParentFrame(self.pctx)
+            self.recorded.append((self.qv(), wall, sphere))
         return self.plant.EvalUniquePeriodicDiscreteUpdate(self.pctx)
+
+    def replay_seconds(self, recorded: list[tuple[Array, Any, Any]]) -> float:
+        """CPU time (s) of Drake's discrete update on each recorded step: the state and the
+        tangent frames' poses set as the push set them, then the update; nothing of the
+        backend's per-step Python (the contact frame, the read-out, the checks)."""
+        tw, plant, pctx = self.pm.tangent, self.plant, self.pctx
+        polygon = tw is not None and tw.outline is not None
+        start = time.process_time()
+        for x, wall, sphere in recorded:
+            self.set_qv(x)
+            if polygon:
+                if wall is not None and wall is not self.wall_box:  # where the push moved it
+                    self._change_box(wall)
+            elif wall is not None:
+                tw.wall_frame.SetPoseInParentFrame(pctx, wall)
+            if sphere is not None:
+                tw.finger_frame.SetPoseInParentFrame(pctx, sphere)
+            plant.EvalUniquePeriodicDiscreteUpdate(pctx)
+        return time.process_time() - start
 
     def apply(self, values: Any, t: float) -> None:
         self.set_qv(values.get_vector(0).value())
@@ -203,7 +268,7 @@ class _Stepper:
         self.apply(self.evaluate(), t_next)
 
     def contact_results(self) -> Any:
-        self.place_tangent()  # a no-op after evaluate(): the same state gives the same plane
+        self.place_tangent()  # a no-op after evaluate(): the same state, the same plane
         return self.plant.get_contact_results_output_port().Eval(self.pctx)
 
 
@@ -354,33 +419,27 @@ class DrakeSimulator(EngineSimulator):
         return _PushRun(pm, scenario, obj, settings).run()
 
     @classmethod
-    def raw_step_seconds(cls, scenario: Scenario, steps: int = 200, **overrides: Any) -> float:
-        """CPU time (s) of one step of Drake's own ``Simulator`` on the push model of
-        ``scenario`` (the finger moving at constant speed into the object, no Python per step),
-        the denominator of the scorecard's overhead."""
-        from pydrake.systems.analysis import Simulator
-
+    def raw_step_seconds(cls, scenario: Scenario, steps: int | None = None, **overrides: Any) -> float:
+        """CPU time (s) of one of Drake's own steps of the push of ``scenario``, the
+        denominator of the scorecard's overhead: the push runs once recording what each
+        step's evaluation is given (the state, with the step's finger velocity, and the
+        tangent frames' poses), then Drake's discrete update is timed on those steps (the
+        first ``steps``, default all) with nothing of the backend's per-step Python between
+        them. The same model on the same states: the first steps of a ``Simulator`` run from
+        the start, the earlier timer, cost more or less than the push's mean step by recipe
+        (``reports/engines/overhead-probes``)."""
         sim = cls(**overrides)
         settings = sim.settings_for(scenario)
         pm, obj = model_for(scenario, settings)
+        run = _PushRun(pm, scenario, obj, settings)
+        run.st.recorded = []
+        run.run()
+        recorded = run.st.recorded if steps is None else run.st.recorded[:steps]
         st = _Stepper(pm)
-        finger = make_finger(scenario.finger)
-        u0 = float(finger.u_internal(scenario.start.u0))
-        x = st.qv()
-        set_pose(pm, x, initial_pose(finger, obj, scenario.start.s0, u0))
-        if pm.z_q >= 0:  # a plate exactly on the compliant floor's surface aborts Drake
-            x[pm.z_q] = -min_depth(pm, scenario, settings)
-        x[st.nq + pm.finger_v : st.nq + pm.finger_v + 2] = FingerMotion.from_segments(
-            scenario.motion
-        ).velocity(np.array([0.5]))[0]
-        st.set_qv(x)
-        simulator = Simulator(pm.diagram, st.ctx)
-        simulator.Initialize()
-        dt = float(pm.plant.time_step())
-        simulator.AdvanceTo(10 * dt)  # warm caches
-        start = time.process_time()
-        simulator.AdvanceTo((10 + steps) * dt)
-        return (time.process_time() - start) / steps
+        if not recorded:
+            raise BackendError("the push recorded no step to time", kind="numerical")
+        st.replay_seconds(recorded[:10])  # warm Drake's caches
+        return st.replay_seconds(recorded) / len(recorded)
 
 
 class _PushRun(ContactRows):
@@ -394,7 +453,10 @@ class _PushRun(ContactRows):
         self.vtol = float(settings["vertex_tolerance"])
         self.mu_c = float(scenario.contact.mu)
         plant = pm.plant
-        self.obj_body = plant.GetBodyByName("object").index()
+        # the bodies whose geometry is the object's: its own, and the tangent wall's welded one
+        self.obj_bodies = {plant.GetBodyByName("object").index()}
+        if pm.tangent is not None and pm.tangent.wall_body is not None:
+            self.obj_bodies.add(pm.tangent.wall_body.index())
 
     def finger_contact(self) -> tuple[int, Array, float, float, float]:
         """The finger-wall point contacts of the step being evaluated: (count, mean contact
@@ -403,7 +465,13 @@ class _PushRun(ContactRows):
         walls, fid = self.pm.wall_ids, self.pm.finger_id
         count, point, normal, tangential, depth = 0, np.zeros(3), 0.0, 0.0, 0.0
         points, loads = [], []
-        for k in range(res.num_point_pair_contacts()):
+        n_pairs = res.num_point_pair_contacts()
+        # one wall geometry and one finger geometry have at most one point pair: look for it
+        # from the end (Drake lists it after the supports') and stop there; else every pair
+        single = len(walls) == 1
+        for k in range(n_pairs - 1, -1, -1) if single else range(n_pairs):
+            if single and count:
+                break
             info = res.point_pair_contact_info(k)
             pair = info.point_pair()
             if not ((pair.id_A == fid and pair.id_B in walls) or (pair.id_B == fid and pair.id_A in walls)):
@@ -412,7 +480,7 @@ class _PushRun(ContactRows):
             points.append(0.5 * (np.asarray(pair.p_WCa) + np.asarray(pair.p_WCb)))
             f = np.asarray(info.contact_force())  # on body B, world frame
             nhat = np.asarray(pair.nhat_BA_W)  # from B into A
-            if info.bodyB_index() == self.obj_body:  # B = object: it is pushed along -nhat
+            if info.bodyB_index() in self.obj_bodies:  # B = object: it is pushed along -nhat
                 f_obj, n = f, -nhat
             else:
                 f_obj, n = -f, nhat
@@ -473,19 +541,23 @@ class _PushRun(ContactRows):
             h_min = min(h_min, h)
             ts = t_a + h * np.arange(n_sub)
             targets = self.motion.position(ts + h)
-            for k in range(n_sub):
-                xv = st.qv()
-                xv[fv : fv + 2] = (targets[k] - xv[fq : fq + 2]) / h
-                xv[fv + 2] = 0.0
-                st.set_qv(xv)
-                values = st.evaluate()
+            # the state is written once a step, with the finger's velocity for that step: the
+            # state a step reaches is only read (never evaluated) before the next step's
+            # velocity goes in, so it is set in the context at the end of the row
+            xn = st.qv()
+            for k, (tx, ty) in enumerate(targets.tolist()):  # the same values as Python floats
+                xn[fv] = (tx - xn[fq]) / h
+                xn[fv + 1] = (ty - xn[fq + 1]) / h
+                xn[fv + 2] = 0.0
+                st.set_qv(xn)
+                values = st.evaluate(xn)
                 if k == 0:
                     self.record(i, t_a, max_pen)
-                st.apply(values, float(ts[k] + h))
+                xn = values.get_vector(0).CopyToVector()
+                st.ctx.SetTime(float(ts[k] + h))
                 steps += 1
-                xn = st.qv()
-                track_max = max(track_max, math.hypot(xn[fq] - targets[k][0], xn[fq + 1] - targets[k][1]))
-            xn = st.qv()
+                track_max = max(track_max, math.hypot(xn[fq] - tx, xn[fq + 1] - ty))
+            st.set_qv(xn)
             if not np.all(np.isfinite(xn)):
                 raise BackendError(
                     f"the Drake state is not finite at t = {t_out[i + 1]:.6g} s",
