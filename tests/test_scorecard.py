@@ -71,21 +71,19 @@ def test_rows_per_recipe_with_every_column(quick):
     assert conv["order_N"] == pytest.approx(-slope)
 
 
-def test_overhead_is_at_least_one(quick):
+def test_overhead_is_not_below_one_beyond_timing_noise(quick):
     # oracle: the push runs meta['steps'] engine steps of the model raw_step_seconds times,
-    # plus read-out and checks, so its CPU time is at least steps x raw step time. The old
-    # timer, which guessed the backend's modules and timed another model, gave 0.34 here.
-    # On the ellipse probe the naive recipe (256 pivot joints, almost no glue) is not checked:
-    # its overhead is 1.08 there (reports/engines/overhead-probes/pymunk-naive-noise.txt, the
-    # medians of 4 alternated timings) and single CPU timings of the same push vary by 5-10 %
-    # on the shared machine, so the scorecard's minimum of 2 gave 0.89 once. (On the triangle,
-    # 1.13, it is checked as before; it too has dipped below 1 on a loaded machine, 0.96.)
+    # plus read-out and checks, so its CPU time is at least steps x raw step time, up to the
+    # noise of CPU timings. The old timer, which guessed the backend's modules and timed
+    # another model, gave 0.34 here: the bound catches that. It is not 1 because a recipe
+    # with almost no glue sits near 1 and single CPU timings of the same push vary by 5-10 %
+    # on a shared machine: pymunk's naive recipe (1.08-1.13 as the median of 4 alternated
+    # timings, reports/engines/overhead-probes/pymunk-naive-noise.txt) gave 0.89 and 0.96
+    # as the scorecard's minimum of 2. Every recipe and both probes are checked.
     _, _, doc = quick
     for r in doc["rows"]:
         for key, _, _ in sc_mod.OVERHEAD_PROBES:
-            if key == "overhead_ellipse" and r["role"] == "naive":
-                continue
-            assert r[key]["overhead"] >= 1.0, (r["recipe"], key, r[key])
+            assert r[key]["overhead"] >= 0.75, (r["recipe"], key, r[key])
 
 
 def test_overhead_probes_are_named_and_both_run(quick):
