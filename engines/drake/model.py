@@ -33,12 +33,9 @@ Bodies and joints (:func:`build_model`):
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import math
-import pickle
 import tempfile
-from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -84,6 +81,7 @@ from pushpose.engines.drake.settings import (
     WALL_THICKNESS,
 )
 from pushpose.engines.drake.walls import edge_box, ellipse_boxes, polygon_boxes, vertex_posts
+from pushpose.engines.model_cache import ModelCache
 from pushpose.engines.support import engine_outline
 from pushpose.errors import BackendError
 from pushpose.geometry import DiscFinger, EllipseFinger, EllipseShape, Finger, ObjectShape
@@ -555,10 +553,10 @@ def build_model(
     )
 
 
-#: Built push models of this process by content key, most recent last (see cached_model).
-_MODELS: OrderedDict[str, DrakeModel] = OrderedDict()
 #: How many built models cached_model keeps.
 MODEL_CACHE_SIZE = 4
+#: Built push models of this process by content key, most recent last (see cached_model).
+_MODELS: ModelCache[DrakeModel] = ModelCache(MODEL_CACHE_SIZE)
 
 
 def cached_model(
@@ -578,15 +576,10 @@ def cached_model(
     context from it, so the samples of a sweep share one model (building it, about 150
     geometries, costs a tenth of a push). Handed out as a shallow copy whose
     :class:`TangentWalls` is a copy too, so a caller replacing a field leaves the cache as built."""
-    key = hashlib.sha256(
-        pickle.dumps(
-            (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure),
-            protocol=pickle.HIGHEST_PROTOCOL,
-        )
-    ).hexdigest()
-    pm = _MODELS.get(key)
-    if pm is None:
-        pm = build_model(
+    parts = (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure)
+    pm = _MODELS.get_or_build(
+        parts,
+        lambda: build_model(
             shape,
             settings,
             mass=mass,
@@ -595,10 +588,6 @@ def cached_model(
             finger=finger,
             contact_mu=contact_mu,
             pressure=pressure,
-        )
-        _MODELS[key] = pm
-        while len(_MODELS) > MODEL_CACHE_SIZE:
-            _MODELS.popitem(last=False)
-    else:
-        _MODELS.move_to_end(key)
+        ),
+    )
     return replace(pm, tangent=None if pm.tangent is None else replace(pm.tangent))

@@ -6,10 +6,7 @@ See :mod:`pushpose.engines.mujoco` for the construction (object, feet, finger, c
 from __future__ import annotations
 
 import copy
-import hashlib
 import math
-import pickle
-from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
@@ -18,6 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from pushpose.engines.model_cache import ModelCache
 from pushpose.engines.support import engine_outline, pressure_support
 from pushpose.errors import BackendError
 from pushpose.geometry import DiscFinger, EllipseFinger, EllipseShape, Finger, ObjectShape
@@ -364,10 +362,10 @@ def build_model(
     )
 
 
-#: Compiled push models of this process by content key, most recent last (see cached_model).
-_MODELS: OrderedDict[str, MujocoModel] = OrderedDict()
 #: How many compiled models cached_model keeps (an N = 4096 model is tens of MB).
 MODEL_CACHE_SIZE = 4
+#: Compiled push models of this process by content key, most recent last (see cached_model).
+_MODELS: ModelCache[MujocoModel] = ModelCache(MODEL_CACHE_SIZE)
 
 
 def cached_model(
@@ -387,15 +385,10 @@ def cached_model(
     that changes its model (the time step, the finger's friction time constant) leaves the
     cached one as compiled. The samples of a sweep share one model: building it (N bodies
     and contact pairs, then MuJoCo's compiler) costs as much as a tenth of the push."""
-    key = hashlib.sha256(
-        pickle.dumps(
-            (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure),
-            protocol=pickle.HIGHEST_PROTOCOL,
-        )
-    ).hexdigest()
-    pm = _MODELS.get(key)
-    if pm is None:
-        pm = build_model(
+    parts = (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure)
+    pm = _MODELS.get_or_build(
+        parts,
+        lambda: build_model(
             shape,
             settings,
             mass=mass,
@@ -404,12 +397,8 @@ def cached_model(
             finger=finger,
             contact_mu=contact_mu,
             pressure=pressure,
-        )
-        _MODELS[key] = pm
-        while len(_MODELS) > MODEL_CACHE_SIZE:
-            _MODELS.popitem(last=False)
-    else:
-        _MODELS.move_to_end(key)
+        ),
+    )
     return replace(pm, model=copy.copy(pm.model))
 
 
