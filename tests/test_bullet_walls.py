@@ -24,7 +24,7 @@ from pushpose.engines.bullet.settings import FLAT_HALF, SETTINGS, WALL_HALF  # n
 from pushpose.engines.bullet.support import bullet_support  # noqa: E402
 from pushpose.engines.support import engine_outline  # noqa: E402
 from pushpose.errors import ScenarioError  # noqa: E402
-from pushpose.geometry import EllipseShape, PolygonShape  # noqa: E402
+from pushpose.geometry import EllipseShape  # noqa: E402
 from pushpose.registry import make_backend  # noqa: E402
 from pushpose.scenario import PressureSpec, load_scenario  # noqa: E402
 
