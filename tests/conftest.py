@@ -43,6 +43,15 @@ def with_plane_mu(sc: Scenario, mu: float) -> Scenario:
     return dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, mu=mu))
 
 
+def on_support_points(sc: Scenario, points, weights) -> Scenario:
+    """``sc`` with its support pressure the given points ((N, 2) m, body frame) and weights
+    ((N,), summing to 1): the analytic model then runs on an engine's very support points."""
+    from pushpose.scenario import PressureSpec
+
+    spec = PressureSpec(kind="points", points=tuple(map(tuple, points)), weights=tuple(weights))
+    return dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, pressure=spec))
+
+
 @pytest.fixture
 def triangle() -> Scenario:
     return bundled("figure5-triangle")

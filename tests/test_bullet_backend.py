@@ -20,7 +20,7 @@ import pytest
 
 pb = pytest.importorskip("pybullet")
 
-from conftest import SCENARIOS  # noqa: E402
+from conftest import SCENARIOS, on_support_points  # noqa: E402
 
 from pushpose.conformance import check_backend  # noqa: E402
 from pushpose.engines.bullet import SETTINGS, BulletSimulator, build_world, gauss_support  # noqa: E402
@@ -29,7 +29,7 @@ from pushpose.engines.bullet.support import bullet_support, polar_support, radon
 from pushpose.errors import BackendError  # noqa: E402
 from pushpose.geometry import DiscFinger, EllipseShape, PolygonShape  # noqa: E402
 from pushpose.registry import make_backend  # noqa: E402
-from pushpose.scenario import PressureSpec, load_scenario  # noqa: E402
+from pushpose.scenario import load_scenario  # noqa: E402
 
 TRI = PolygonShape.from_listed(np.array([[0.0, 0.0], [0.12, 0.0], [0.04, 0.09]]))
 HEX = PolygonShape.from_listed(
@@ -103,8 +103,7 @@ def test_bullet_on_its_feet_is_the_analytic_model_on_the_same_points():
     sc = _fig5(0.05)
     obj = TRI
     pts, w = bullet_support(obj, None, _settings()["support_points"])
-    spec = PressureSpec(kind="points", points=tuple(map(tuple, pts)), weights=tuple(w))
-    same = dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, pressure=spec))
+    same = on_support_points(sc, pts, w)
     traj = BulletSimulator().run(sc)
     ref = make_backend("analytic").run(same)
     both = (traj.contact != "none") & (ref.contact != "none")

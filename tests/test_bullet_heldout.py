@@ -18,11 +18,13 @@ import pytest
 
 pb = pytest.importorskip("pybullet")
 
+from conftest import on_support_points  # noqa: E402
+
 from pushpose.engines.bullet import BulletSimulator  # noqa: E402
 from pushpose.engines.bullet.support import fan_levels, radon_support  # noqa: E402
 from pushpose.geometry import make_object  # noqa: E402
 from pushpose.registry import make_backend  # noqa: E402
-from pushpose.scenario import PressureSpec, load_scenario  # noqa: E402
+from pushpose.scenario import load_scenario  # noqa: E402
 from pushpose.studies.compare import agreement  # noqa: E402
 
 GATE = Path(__file__).resolve().parents[1] / ".ci" / "gate"
@@ -69,8 +71,7 @@ def test_a_pentagon_gets_the_budget_and_its_mixed_rule_stays_exact_to_degree_fiv
 def _on_points(sc, n: int):
     obj = make_object(sc.object, file=sc.source)
     pts, w = radon_support(obj, n)
-    spec = PressureSpec(kind="points", points=tuple(map(tuple, pts)), weights=tuple(w))
-    return dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, pressure=spec))
+    return on_support_points(sc, pts, w)
 
 
 @pytest.mark.parametrize(

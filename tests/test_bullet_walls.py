@@ -16,7 +16,7 @@ import pytest
 
 pb = pytest.importorskip("pybullet")
 
-from conftest import SCENARIOS  # noqa: E402
+from conftest import SCENARIOS, on_support_points  # noqa: E402
 
 from pushpose.engines.bullet import BulletSimulator  # noqa: E402
 from pushpose.engines.bullet.model import _walls_shape, walls_kind  # noqa: E402
@@ -26,7 +26,7 @@ from pushpose.engines.support import engine_outline  # noqa: E402
 from pushpose.errors import ScenarioError  # noqa: E402
 from pushpose.geometry import EllipseShape  # noqa: E402
 from pushpose.registry import make_backend  # noqa: E402
-from pushpose.scenario import PressureSpec, load_scenario  # noqa: E402
+from pushpose.scenario import load_scenario  # noqa: E402
 
 ELLIPSE = EllipseShape(0.05, 0.03)  # disc-ellipse's
 R = 0.01  # its finger's radius
@@ -104,8 +104,7 @@ def test_default_ellipse_push_agrees_with_the_analytic_model_on_the_same_points(
     # walls = 'prism' (reports/engines/bullet-ellipse/README.md)
     _, sc = list(load_scenario(SCENARIOS / "disc-ellipse.toml").samples())[5]
     pts, w = bullet_support(ELLIPSE, None, BulletSimulator().settings_for(sc)["support_points"])
-    spec = PressureSpec(kind="points", points=tuple(map(tuple, pts)), weights=tuple(w))
-    same = dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, pressure=spec))
+    same = on_support_points(sc, pts, w)
     traj = BulletSimulator().run(sc)
     ref = make_backend("analytic").run(same)
     both = (traj.contact != "none") & (ref.contact != "none")
