@@ -4,7 +4,7 @@ Oracles: the accuracy figures are those of ``pushpose run`` on the same pushes (
 are recomputed from the cached runs and compared); the docs block is replaced between its
 markers and nothing else in the file changes; the convergence order is the slope of the
 logged curve it is computed from; each overhead probe's push runs at least its steps of the
-raw-timed model, so its ratio is at least 1.
+raw-timed model, so its ratio is at least 1 up to the noise of CPU timings.
 """
 
 from __future__ import annotations
