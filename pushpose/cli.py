@@ -481,13 +481,12 @@ def _cmd_converge(args: argparse.Namespace) -> int:
 
 
 def _cmd_assumptions(args: argparse.Namespace) -> int:
-    from importlib import resources
-
+    from pushpose.scenarios import bundled_path
     from pushpose.studies.assumptions import run_assumption_costs
 
     if args.samples < 1:
         raise ScenarioError("must be >= 1", key="--samples")
-    scenario = args.scenario or str(resources.files("pushpose.scenarios").joinpath("figure5-triangle.toml"))
+    scenario = args.scenario or str(bundled_path("figure5-triangle.toml"))
     summary = run_assumption_costs(
         args.out,
         scenario=scenario,

@@ -38,7 +38,6 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -124,9 +123,9 @@ RECIPES: dict[str, tuple[tuple[Recipe, bool], ...]] = {
 def figure5_scenario() -> Scenario:
     """The bundled ``figure5-triangle`` scenario, without its sweep."""
     from pushpose.scenario import load_scenario
+    from pushpose.scenarios import bundled_path
 
-    with resources.as_file(resources.files("pushpose.scenarios").joinpath("figure5-triangle.toml")) as p:
-        sc = load_scenario(p)
+    sc = load_scenario(bundled_path("figure5-triangle.toml"))
     return dataclasses.replace(sc, sweep=None)
 
 

@@ -58,7 +58,6 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +68,7 @@ from pushpose.atomic import atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
 from pushpose.provenance import checkout_commit
 from pushpose.scenario import Scenario, Sweep, load_scenario
+from pushpose.scenarios import bundled_path, bundled_paths
 
 __all__ = [
     "OVERHEAD_PROBES",
@@ -123,14 +123,7 @@ def recipes_for(engine: str) -> list[ScoreRecipe]:
 
 def bundled_sweeps() -> list[Path]:
     """The bundled scenario files that have a ``[sweep]``, sorted by name."""
-    base = resources.files("pushpose.scenarios")
-    paths = []
-    for entry in sorted(base.iterdir(), key=lambda e: e.name):
-        if entry.name.endswith(".toml"):
-            with resources.as_file(entry) as p:
-                if load_scenario(p).sweep is not None:
-                    paths.append(Path(p))
-    return paths
+    return [p for p in bundled_paths() if load_scenario(p).sweep is not None]
 
 
 def _subsample(sc: Scenario, k: int | None) -> Scenario:
@@ -234,8 +227,7 @@ OVERHEAD_TARGET = 1.5
 
 def overhead_probe(name: str, s0: float) -> Scenario:
     """The bundled scenario ``name`` without its sweep, started at ``s0`` (m)."""
-    with resources.as_file(resources.files("pushpose.scenarios").joinpath(f"{name}.toml")) as p:
-        sc = load_scenario(p)
+    sc = load_scenario(bundled_path(f"{name}.toml"))
     return dataclasses.replace(sc, sweep=None).replace_value("start.s0", s0)
 
 
