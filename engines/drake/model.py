@@ -225,7 +225,7 @@ def build_model(
     g: float,
     finger: Finger | None,
     contact_mu: float,
-    pressure: SupportPressure | None,
+    pressure: SupportPressure | None = None,
 ) -> DrakeModel:
     """Build and finalize the push diagram for ``shape`` with the full ``settings``."""
     dt = float(settings["dt"])
@@ -559,35 +559,20 @@ MODEL_CACHE_SIZE = 4
 _MODELS: ModelCache[DrakeModel] = ModelCache(MODEL_CACHE_SIZE)
 
 
-def cached_model(
-    shape: ObjectShape,
-    settings: Mapping[str, Any],
-    *,
-    mass: float,
-    plane_mu: float,
-    g: float,
-    finger: Finger | None,
-    contact_mu: float,
-    pressure: SupportPressure | None = None,
-) -> DrakeModel:
-    """:func:`build_model` once per process for each distinct content of its arguments (the
-    pickled shape, finger, pressure, every setting and the numbers), as the MuJoCo backend
-    caches its compiled models. A Drake diagram holds no state: every push makes its own
-    context from it, so the samples of a sweep share one model (building it, about 150
-    geometries, costs a tenth of a push). Handed out as a shallow copy whose
-    :class:`TangentWalls` is a copy too, so a caller replacing a field leaves the cache as built."""
-    parts = (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure)
-    pm = _MODELS.get_or_build(
-        parts,
-        lambda: build_model(
-            shape,
-            settings,
-            mass=mass,
-            plane_mu=plane_mu,
-            g=g,
-            finger=finger,
-            contact_mu=contact_mu,
-            pressure=pressure,
-        ),
-    )
+def _shallow_copy(pm: DrakeModel) -> DrakeModel:
+    """``pm`` as a shallow copy whose :class:`TangentWalls` is a copy too."""
     return replace(pm, tangent=None if pm.tangent is None else replace(pm.tangent))
+
+
+cached_model = _MODELS.cached(
+    build_model,
+    _shallow_copy,
+    "cached_model",
+    """:func:`build_model` (its signature) once per process for each distinct content of its
+    arguments (the pickled shape, finger, pressure, every setting and the numbers, defaults
+    filled in: :meth:`~pushpose.engines.model_cache.ModelCache.cached`), as the MuJoCo
+    backend caches its compiled models. A Drake diagram holds no state: every push makes its
+    own context from it, so the samples of a sweep share one model (building it, about 150
+    geometries, costs a tenth of a push). Handed out as a shallow copy whose
+    :class:`TangentWalls` is a copy too, so a caller replacing a field leaves the cache as built.""",
+)

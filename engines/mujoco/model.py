@@ -368,38 +368,23 @@ MODEL_CACHE_SIZE = 4
 _MODELS: ModelCache[MujocoModel] = ModelCache(MODEL_CACHE_SIZE)
 
 
-def cached_model(
-    shape: ObjectShape,
-    settings: Mapping[str, Any],
-    *,
-    mass: float,
-    plane_mu: float,
-    g: float,
-    finger: Finger,
-    contact_mu: float,
-    pressure: SupportPressure | None,
-) -> MujocoModel:
-    """:func:`build_model` with the arguments of :func:`build_spec`, compiled once per process
-    for each distinct content of its arguments (the pickled shape, finger, pressure, every
-    setting and the numbers) and handed out as a private copy (``mj_copyModel``), so a push
-    that changes its model (the time step, the finger's friction time constant) leaves the
-    cached one as compiled. The samples of a sweep share one model: building it (N bodies
-    and contact pairs, then MuJoCo's compiler) costs as much as a tenth of the push."""
-    parts = (shape, sorted(settings.items()), mass, plane_mu, g, finger, contact_mu, pressure)
-    pm = _MODELS.get_or_build(
-        parts,
-        lambda: build_model(
-            shape,
-            settings,
-            mass=mass,
-            plane_mu=plane_mu,
-            g=g,
-            finger=finger,
-            contact_mu=contact_mu,
-            pressure=pressure,
-        ),
-    )
+def _private_copy(pm: MujocoModel) -> MujocoModel:
+    """``pm`` with its own copy of the compiled model (``mj_copyModel``)."""
     return replace(pm, model=copy.copy(pm.model))
+
+
+cached_model = _MODELS.cached(
+    build_model,
+    _private_copy,
+    "cached_model",
+    """:func:`build_model` (its signature), compiled once per process for each distinct
+    content of its arguments (the pickled shape, finger, pressure, every setting and the
+    numbers, defaults filled in: :meth:`~pushpose.engines.model_cache.ModelCache.cached`)
+    and handed out as a private copy (``mj_copyModel``), so a push that changes its model
+    (the time step, the finger's friction time constant) leaves the cached one as compiled.
+    The samples of a sweep share one model: building it (N bodies and contact pairs, then
+    MuJoCo's compiler) costs as much as a tenth of the push.""",
+)
 
 
 def settle(pm: MujocoModel, data: mujoco.MjData, duration: float) -> None:
