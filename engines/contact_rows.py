@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from pushpose.geometry import EllipseShape, PolygonShape
-from pushpose.trajectory import Event
+from pushpose.trajectory import Event, Trajectory
 
 __all__ = ["ContactRows", "EllipseLookup", "PolygonLookup"]
 
@@ -130,6 +131,26 @@ class ContactRows:
         self.events = []
         self.u_prev = u0
         self.mode_prev = self.label_prev = "start"
+
+    def trajectory(self, t: Array, backend: str, scenario: str, meta: Mapping[str, Any]) -> Trajectory:
+        """The push as a :class:`~pushpose.trajectory.Trajectory`: the output times ``t``
+        (n_out,) s, ``self.rows`` (the finger-friction columns, when recorded, as ``extra``),
+        ``self.events``, and the backend's name, the scenario's name and its ``meta``."""
+        r = self.rows
+        return Trajectory(
+            t=t,
+            finger=r["finger"],
+            pose=r["pose"],
+            u=r["u"],
+            s=r["s"],
+            contact=r["contact"],
+            normal_force=r["normal_force"],
+            backend=backend,
+            scenario=scenario,
+            events=tuple(self.events),
+            extra={k: r[k] for k in ("tangential_force", "finger_contact") if k in r},
+            meta=meta,
+        )
 
     def _lookup(self) -> PolygonLookup | EllipseLookup | None:
         """The plain-float lookup of a small polygon or an ellipse object (built once per

@@ -573,20 +573,11 @@ class _PushRun(ContactRows):
                     t=float(t_out[i + 1]),
                 )
 
-        r = self.rows
-        return Trajectory(
-            t=t_out,
-            finger=r["finger"],
-            pose=r["pose"],
-            u=r["u"],
-            s=r["s"],
-            contact=r["contact"],
-            normal_force=r["normal_force"],
-            backend="drake",
-            scenario=sc.name,
-            events=tuple(self.events),
-            extra={k: r[k] for k in ("tangential_force", "finger_contact") if k in r},
-            meta={
+        return self.trajectory(
+            t_out,
+            "drake",
+            sc.name,
+            {
                 "engine": "drake",
                 "engine_version": _drake_version(),
                 "penetration_max_m": float(self.pen_max),

@@ -138,20 +138,11 @@ class PushRun(PushReadout):
             track_max = max(track_max, math.hypot(*err[far]))
             check_health(pm, d, float(t_out[i + 1]), v_limit)
 
-        r = self.rows
-        return Trajectory(
-            t=t_out,
-            finger=r["finger"],
-            pose=r["pose"],
-            u=r["u"],
-            s=r["s"],
-            contact=r["contact"],
-            normal_force=r["normal_force"],
-            backend="mujoco",
-            scenario=sc.name,
-            events=tuple(self.events),
-            extra={k: r[k] for k in ("tangential_force", "finger_contact") if k in r},
-            meta={
+        return self.trajectory(
+            t_out,
+            "mujoco",
+            sc.name,
+            {
                 "engine": "mujoco",
                 "engine_version": str(mujoco.__version__),
                 "penetration_max_m": float(pen_max),
