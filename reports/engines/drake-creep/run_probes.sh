@@ -18,3 +18,5 @@ for k in 1e4 3e4 1e5 3e5; do $P --stiction 1e-6 --set dt=2.5e-4 --set finger_sti
 for w in boxes convex; do $P --set walls=$w --label "walls=$w"; $P --stiction 1e-6 --set walls=$w --label "stiction=1e-6,walls=$w"; done
 # the dissipation of the finger contact (Hunt-Crossley d, s/m)
 $P --set dissipation=0 --label "dissipation=0"
+# the candidate with the scorecard's 'best' step
+$P --stiction 1e-5 --set dt=5e-4 --label "stiction=1e-5,dt=5e-4"

@@ -79,9 +79,9 @@ def tamsi_check(rows: list[dict]) -> None:
         print(f"| {label} | {v} | {rho:.3f} | {meas:.3g} | {pred:.3g} | {meas / pred:.3f} |")
 
 
-def sweeps() -> None:
-    files = sorted(RAW.glob("sweep-*.json"))
-    runs = {p.stem.removeprefix("sweep-"): json.loads(p.read_text()) for p in files}
+def sweeps(prefix: str = "sweep") -> None:
+    files = sorted(RAW.glob(f"{prefix}-*.json"), key=lambda p: (p.stem != f"{prefix}-default", p.stem))
+    runs = {p.stem.removeprefix(f"{prefix}-"): json.loads(p.read_text()) for p in files}
     if not runs:
         return
     names = list(runs)
@@ -110,6 +110,46 @@ def sweeps() -> None:
         print(f"\n`{n}`: `{runs[n]['command']}` at `{runs[n]['commit'][:7]}`")
 
 
+def heldout() -> None:
+    sweeps("heldout")
+    sweep_diff("heldout-default", "heldout-1e-5")
+    sweep_diff("heldout-default", "heldout-1e-6")
+
+
+def sweep_diff(base_name: str, cand_name: str) -> None:
+    """Per-sample change of max |du| from one sweep run to another, per file."""
+    bp, cp = RAW / f"{base_name}.json", RAW / f"{cand_name}.json"
+    if not (bp.exists() and cp.exists()):
+        return
+    base, cand = json.loads(bp.read_text()), json.loads(cp.read_text())
+    b = {(r["scenario"], r["i"]): r for r in base["rows"]}
+    print(f"\n### `{cand_name}` against `{base_name}`, sample by sample\n")
+    print(
+        "| sweep | non-sensitive: better / worse by > 0.005 deg | largest gain (sample) |"
+        " largest loss (sample) |"
+        " sensitive moved by > 0.05 deg (sample: before -> after) |"
+    )
+    print("|---|---|---|---|---|")
+    names = list(dict.fromkeys(r["scenario"] for r in cand["rows"]))
+    for name in names:
+        pairs = [(b[(r["scenario"], r["i"])], r) for r in cand["rows"] if r["scenario"] == name]
+        ns = [(x, y) for x, y in pairs if not x["sensitive"] and not x["error"] and not y["error"]]
+        d = [(y["u_max_deg"] - x["u_max_deg"], x["i"]) for x, y in ns]
+        better = sum(v < -0.005 for v, _ in d)
+        worse = sum(v > 0.005 for v, _ in d)
+        gain, gi = min(d) if d else (math.nan, -1)
+        loss, li = max(d) if d else (math.nan, -1)
+        moved = [
+            f"{x['i']}: {x['u_max_deg']:.3f} -> {y['u_max_deg']:.3f}"
+            for x, y in pairs
+            if x["sensitive"] and abs(y["u_max_deg"] - x["u_max_deg"]) > 0.05
+        ]
+        print(
+            f"| {name} | {better} / {worse} of {len(ns)} | {gain:+.4f} ({gi}) | {loss:+.4f} ({li}) |"
+            f" {'; '.join(moved) or 'none'} |"
+        )
+
+
 if __name__ == "__main__":
     rows = probes()
     print("## heldout-06[0] probes (`raw/probes.jsonl`)\n")
@@ -118,3 +158,7 @@ if __name__ == "__main__":
     tamsi_check(rows)
     print("\n## Every bundled sweep (`raw/sweep-*.json`)\n")
     sweeps()
+    sweep_diff("sweep-default", "sweep-stiction1e-5")
+    sweep_diff("sweep-default", "sweep-stiction1e-6")
+    print("\n## The gate's held-out files (`raw/heldout-*.json`)\n")
+    heldout()
