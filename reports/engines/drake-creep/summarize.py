@@ -114,6 +114,7 @@ def heldout() -> None:
     sweeps("heldout")
     sweep_diff("heldout-default", "heldout-1e-5")
     sweep_diff("heldout-default", "heldout-1e-6")
+    sweep_diff("heldout-default", "heldout-1e-5-dt5e-4")
 
 
 def sweep_diff(base_name: str, cand_name: str) -> None:
@@ -160,5 +161,6 @@ if __name__ == "__main__":
     sweeps()
     sweep_diff("sweep-default", "sweep-stiction1e-5")
     sweep_diff("sweep-default", "sweep-stiction1e-6")
+    sweep_diff("sweep-default", "sweep-stiction1e-5-dt5e-4")
     print("\n## The gate's held-out files (`raw/heldout-*.json`)\n")
     heldout()
