@@ -35,8 +35,9 @@ class BulletSimulator(EngineSimulator):
         (
             "best",
             "best",
-            {"support_points": 343, "foot_mass": 1e-4},
-            "343 Radon feet on a triangle (9 multibodies tied by gears), feet of 0.1 g, dt = 1 ms",
+            {"support_points": 112, "foot_mass": 3e-4, "dt": 5e-4},
+            "112 Radon feet on a triangle (3 multibodies tied by gears), feet of 0.3 g, dt = 0.5 ms "
+            "(reports/engines/bullet-best/)",
         ),
         ("gauss", "alternative", {"quadrature": "gauss"}, "earlier 3-point Gauss feet (36 on a triangle)"),
         ("feet_z", "naive", {"support": "feet_z"}, "feet on z slides only (biased friction direction)"),
