@@ -405,7 +405,6 @@ def _cmd_table1(args: argparse.Namespace) -> int:
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from pushpose.studies.experiment import (
-        DEFAULT_BACKENDS,
         DEFAULT_SCENARIOS,
         DEFAULT_SIGMAS_DEG,
         feasible_poses,
@@ -422,7 +421,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     df = run_experiment(
         args.out,
         scenarios=args.scenarios or DEFAULT_SCENARIOS,
-        backends=args.backends or DEFAULT_BACKENDS,
+        backends=args.backends,
         sigmas_deg=args.sigmas if args.sigmas is not None else DEFAULT_SIGMAS_DEG,
         samples=samples,
         seed=args.seed,
@@ -440,7 +439,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     if not args.no_feasible:
         poses = feasible_poses(
             args.out,
-            backends=args.backends or DEFAULT_BACKENDS,
+            backends=df.attrs["backends"],
             workers=args.workers,
             scheduler=args.scheduler,
         )
@@ -688,7 +687,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--backend",
         action="append",
         dest="backends",
-        help="backend (repeat; default: analytic, pymunk, mujoco)",
+        help="backend (repeat; default: analytic and every available engine, the others skipped)",
     )
     p.add_argument(
         "--sigma",

@@ -1,7 +1,8 @@
 """Pose from pushing, closed loop: sensing from engine trajectories.
 
 The harness's stand-in for the paper's robot experiments (its section 4 and Figure 5): a
-push is run on a backend (the analytic model itself, pymunk or MuJoCo), the contact on the
+push is run on a backend (the analytic model itself or an engine; by default analytic and
+every engine available here, :func:`default_backends`), the contact on the
 finger is read from its trajectory at t0 = 0 (u0, the known start), t1 = T/2 and t2 = T,
 Gaussian sensor noise N(0, sigma) is added to u1 and u2, and the *analytic* model senses the
 initial pose from (t1, u1), (t2, u2) through the precompiled table
@@ -61,11 +62,12 @@ from pushpose.jobs import Job, JsonFile, run_jobs
 from pushpose.scenario import Scenario, load_scenario
 
 __all__ = [
-    "DEFAULT_BACKENDS",
+    "CORE_BACKENDS",
     "DEFAULT_SCENARIOS",
     "DEFAULT_SIGMAS_DEG",
     "OUTCOMES",
     "PushJob",
+    "default_backends",
     "feasible_poses",
     "noise_tolerance_deg",
     "resolve_scenario",
@@ -75,7 +77,9 @@ __all__ = [
 ]
 
 DEFAULT_SCENARIOS = ("scenarios/figure5-triangle.toml", "scenarios/hexagon.toml")
-DEFAULT_BACKENDS = ("analytic", "pymunk", "mujoco")
+#: the backends listed first when none is chosen; every other available engine of the
+#: registry follows them (:func:`default_backends`)
+CORE_BACKENDS = ("analytic", "pymunk", "mujoco")
 DEFAULT_SIGMAS_DEG = (0.0, 0.5, 1.0, 2.0)
 #: s0 values built for a scenario without a [sweep] ...
 DEFAULT_SWEEP_SAMPLES = 60
@@ -102,6 +106,32 @@ def resolve_scenario(path: str | Path) -> Scenario:
         if bundled.is_file():
             p = Path(str(bundled))
     return load_scenario(p)
+
+
+def default_backends(report: bool = True) -> tuple[list[str], dict[str, str]]:
+    """The backends of a study run without ``--backend``: ``analytic`` and every engine
+    of the registry that is available here, decided as ``pushpose backends`` decides it
+    (:func:`pushpose.registry.list_backends`: the module imports and ``version()``
+    answers), in the order of :data:`CORE_BACKENDS` and then by name. Returns (the
+    available ones, {unavailable name: the registry's reason, with its install hint}); with
+    ``report`` each unavailable one is printed to stderr as ``skipped-unavailable``.
+    Importing a backend's module is what decides it, so every engine is imported here."""
+    from pushpose.registry import list_backends
+
+    infos = {info.name: info for info in list_backends()}
+    order = [*CORE_BACKENDS, *sorted(n for n in infos if n not in CORE_BACKENDS)]
+    chosen, skipped = [], {}
+    for name in order:
+        info = infos.get(name)
+        if info is None:
+            continue
+        if info.available:
+            chosen.append(name)
+        else:
+            skipped[name] = info.error.splitlines()[0] if info.error else "unavailable"
+            if report:
+                print(f"skipped-unavailable: {name}: {skipped[name]}", file=sys.stderr)
+    return chosen, skipped
 
 
 def noise_tolerance_deg(sigma_deg: float) -> float:
@@ -640,6 +670,9 @@ def _write_summary_md(path: Path, summary: pd.DataFrame, info: dict[str, Any]) -
         f"Pushes: {info['pushes']} ({info['computed']} computed, {info['reused']} reused); "
         f"wall time {info['elapsed_s']:.1f} s.",
         "",
+        f"Backends: {', '.join(info['backends'])}.",
+        *[f"Skipped (unavailable here): {name}: {why}" for name, why in info["skipped"].items()],
+        "",
         *[f"- {name}: {how}" for name, how in info["sampling"].items()],
         "",
     ]
@@ -744,7 +777,7 @@ def _load_all(scenarios: Sequence[str | Path | Scenario]) -> list[Scenario]:
 def run_experiment(
     out_dir: str | Path,
     scenarios: Sequence[str | Path | Scenario] = DEFAULT_SCENARIOS,
-    backends: Sequence[str] = DEFAULT_BACKENDS,
+    backends: Sequence[str] | None = None,
     sigmas_deg: Sequence[float] = DEFAULT_SIGMAS_DEG,
     samples: int | Sequence[float] | None = None,
     seed: int = 0,
@@ -755,10 +788,12 @@ def run_experiment(
     """Run the closed-loop sensing experiment into ``out_dir``; return the per-sample table
     (one row per scenario, sample, backend, sigma; see the module docstring).
 
-    ``samples``: None for every s0 of each scenario (its sweep, or 60 values around the
-    boundary), an int N for N of them evenly spread, or a list of s0 values (m) for every
-    scenario. ``attrs`` of the result: ``pushes``, ``pushes_computed``, ``pushes_reused``,
-    ``elapsed_s``.
+    ``backends``: None for :func:`default_backends` (analytic and every available engine;
+    the unavailable ones are printed as skipped and listed in the summary). ``samples``:
+    None for every s0 of each scenario (its sweep, or 60 values around the boundary), an int
+    N for N of them evenly spread, or a list of s0 values (m) for every scenario. ``attrs``
+    of the result: ``pushes``, ``pushes_computed``, ``pushes_reused``, ``elapsed_s``,
+    ``backends`` (those run), ``skipped`` ({name: why} of the unavailable defaults).
     """
     from tqdm import tqdm
 
@@ -769,6 +804,9 @@ def run_experiment(
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ScenarioError(f"seed must be a whole number >= 0, got {seed!r}", key="--seed")
     sigmas = _check_sigmas(sigmas_deg)
+    skipped: dict[str, str] = {}
+    if backends is None:
+        backends, skipped = default_backends()
     chosen_backends = _check_backends(backends)
     loaded = _load_all(scenarios)
     out = Path(out_dir)
@@ -807,6 +845,8 @@ def run_experiment(
         "reused": len(jobs) - computed,
         "elapsed_s": elapsed,
         "sampling": sampling,
+        "backends": chosen_backends,
+        "skipped": skipped,
     }
     atomic_write_text(out / "experiment.csv", df.to_csv(index=False, float_format="%.10g"))
     atomic_write_text(out / "experiment_summary.csv", summary.to_csv(index=False, float_format="%.6g"))
@@ -814,7 +854,12 @@ def run_experiment(
     _plot_summary(out / "experiment.png", summary)
     write_trace_summary(out, df)
     df.attrs.update(
-        pushes=len(jobs), pushes_computed=computed, pushes_reused=len(jobs) - computed, elapsed_s=elapsed
+        pushes=len(jobs),
+        pushes_computed=computed,
+        pushes_reused=len(jobs) - computed,
+        elapsed_s=elapsed,
+        backends=chosen_backends,
+        skipped=skipped,
     )
     return df
 
@@ -828,7 +873,7 @@ def feasible_poses(
     out_dir: str | Path,
     scenario: str | Path | Scenario = "scenarios/figure5-triangle.toml",
     s0: float = 0.11,
-    backends: Sequence[str] = DEFAULT_BACKENDS,
+    backends: Sequence[str] | None = None,
     tolerance_deg: float = MIN_TOLERANCE_DEG,
     workers: int | None = None,
     progress: bool = False,
@@ -838,7 +883,8 @@ def feasible_poses(
     push from ``s0``, sensed by the analytic model (direct method) from each backend's
     push; one row per (backend, candidate) with ``true`` marking the true initial pose.
     Writes ``feasible_poses.md`` and ``feasible_poses.png`` (the finger at the origin and
-    every candidate's outline at its initial pose, labelled with its s0)."""
+    every candidate's outline at its initial pose, labelled with its s0). ``backends``:
+    None for :func:`default_backends`."""
     from pushpose.analytic.sensing import same_pose, sense
 
     (sc,) = _load_all([scenario])
@@ -846,7 +892,7 @@ def feasible_poses(
         raise ScenarioError(f"s0 must be a finite number, got {s0!r}", file=sc.source, key="s0")
     if not math.isfinite(tolerance_deg) or tolerance_deg <= 0:
         raise ScenarioError(f"tolerance must be > 0 deg, got {tolerance_deg!r}", key="--tolerance")
-    chosen_backends = _check_backends(backends)
+    chosen_backends = _check_backends(default_backends()[0] if backends is None else backends)
     out = Path(out_dir)
     output_folder(out)
     values = sweep_values(sc)

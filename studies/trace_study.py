@@ -1,7 +1,8 @@
 """Pose from the whole tactile trace, measured: trace sensing against an ideal observer.
 
 The study behind issue 14's targets (``python -m pushpose.studies.trace_study --out
-reports/trace``). A push is run on a backend (the analytic model, pymunk, MuJoCo); its
+reports/trace``). A push is run on a backend (the analytic model or an engine: by default
+every engine available here, :func:`default_backends`); its
 trace u(t) is read at every output time after 0 up to the first loss of contact; Gaussian
 noise N(0, sigma) is added to every reading; and three methods sense the initial pose:
 
@@ -78,9 +79,11 @@ __all__ = [
     "Trace",
     "analytic_trace",
     "backend_spec",
+    "default_backends",
     "engine_trace",
     "is_right",
     "lr_interval_contains",
+    "merge_sweeps",
     "noisy",
     "run_trace_study",
     "with_duration",
@@ -95,10 +98,10 @@ SIGMA_FLOOR_DEG = 0.1
 #: grid spacing of the ideal observer (m)
 IDEAL_SPACING_M = 1e-4
 METHODS = ("trace", "three_contact", "ideal")
-#: the sweeps' data: the analytic model, pymunk, MuJoCo at its default and at its best
-#: recipe (``mujoco@best``: the engine's error against the model is smaller, the noise draws
-#: are MuJoCo's own, so the two MuJoCo rows are a paired comparison)
-DEFAULT_BACKENDS = ("analytic", "pymunk", "mujoco", "mujoco@best")
+#: recipes the sweeps run beside their engine's default when that engine is available:
+#: MuJoCo at its best recipe (``mujoco@best``: the engine's error against the model is
+#: smaller, the noise draws are MuJoCo's own, so the two MuJoCo rows are a paired comparison)
+RECIPE_BACKENDS = {"mujoco": ("mujoco@best",)}
 OUTCOMES = ("success", "ambiguous", "wrong", "none", "no_data")
 
 
@@ -112,6 +115,40 @@ class Trace:
     u: np.ndarray
     lost_t: float = math.nan
     status: str = "ok"
+
+
+def default_backends(report: bool = True) -> tuple[list[str], dict[str, str]]:
+    """The sweeps' data without ``--backend``: analytic and every engine available here
+    (:func:`pushpose.studies.experiment.default_backends`, the registry's availability as
+    ``pushpose backends`` decides it), each followed by its :data:`RECIPE_BACKENDS`.
+    Returns (backends, {unavailable engine: the registry's reason with its install hint});
+    with ``report`` the unavailable ones are printed to stderr as ``skipped-unavailable``."""
+    from pushpose.studies.experiment import default_backends as available
+
+    names, skipped = available(report)
+    return [x for n in names for x in (n, *RECIPE_BACKENDS.get(n, ()))], skipped
+
+
+def check_backends(backends: Sequence[str]) -> None:
+    """Refuse a backend that cannot run here: ScenarioError for an unknown engine or recipe
+    (key ``--backend``), BackendUnavailable (with the install hint) for an engine that is
+    not installed."""
+    from pushpose.registry import get_backend
+
+    for b in backends:
+        if b != "analytic":
+            get_backend(backend_spec(b)[0])
+
+
+def merge_sweeps(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
+    """The rows of ``old`` whose (scenario, backend) is not in ``new``, then ``new``:
+    a run on some backends replaces exactly their rows and keeps every other data source."""
+    ran = set(zip(new["scenario"], new["backend"], strict=True))
+    keep = [(sc, b) not in ran for sc, b in zip(old["scenario"], old["backend"], strict=True)]
+    df = pd.concat([old[keep], new], ignore_index=True)
+    # each scenario's rows together, in the order the scenarios first appear (stable)
+    order = {sc: i for i, sc in enumerate(dict.fromkeys([*old["scenario"], *new["scenario"]]))}
+    return df.sort_values("scenario", key=lambda c: c.map(order), kind="stable", ignore_index=True)
 
 
 def with_duration(sc: Scenario, duration: float) -> Scenario:
@@ -677,7 +714,7 @@ def run_trace_study(
     out_dir: str | Path = "reports/trace",
     *,
     scenarios: Sequence[str] = ("figure5-triangle", "hexagon"),
-    backends: Sequence[str] = DEFAULT_BACKENDS,
+    backends: Sequence[str] | None = None,
     sigmas: Sequence[float] = (0.0, 0.5, 1.0, 2.0),
     reps: int = 3,
     durations: Sequence[float] = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0),
@@ -686,15 +723,30 @@ def run_trace_study(
     cache: str | Path | None = None,
     progress: bool = True,
     command: str = "python -m pushpose.studies.trace_study --out reports/trace",
+    merge: bool = False,
 ) -> dict[str, Any]:
     """Run the sweeps and the push-duration study; write ``out_dir``/sweeps.csv,
-    sweeps_summary.csv, duration.csv, duration.png, summary.md; return the summary tables.
-    ``backends``: ``analytic`` or ``ENGINE[@RECIPE]`` (:func:`backend_spec`); ``command``
-    is recorded in summary.md and info.json with the code's commit."""
-    from pushpose.provenance import checkout_commit
+    sweeps_summary.csv, duration.csv, duration.png, summary.md, info.json; return the
+    summary tables. ``backends``: ``analytic`` or ``ENGINE[@RECIPE]`` (:func:`backend_spec`);
+    None for :func:`default_backends` (the unavailable engines printed as skipped and listed
+    in info.json). ``command`` is recorded in summary.md and info.json with the code's commit.
 
-    commit = checkout_commit()
+    ``merge``: keep the rows of ``out_dir``/sweeps.csv whose (scenario, backend) this run
+    does not produce (:func:`merge_sweeps`), so that a run on new engines adds their rows
+    beside the earlier ones and every summary covers all of them; the earlier runs'
+    commands and commits stay in info.json's ``sources``. The existing duration part
+    (analytic data) is kept too unless ``analytic`` is among ``backends``. The earlier run
+    must have had the same ``reps``, ``samples``, sigmas and scenarios (ScenarioError, key
+    ``--merge``, otherwise), so that its rows are comparable."""
+    from pushpose.errors import ScenarioError
+
+    commit = _commit()  # before any results file is written
+    skipped: dict[str, str] = {}
+    if backends is None:
+        backends, skipped = default_backends(progress)
+    check_backends(backends)
     out = Path(out_dir)
+    prev = _previous_run(out, reps, samples, sigmas, scenarios) if merge else None
     output_folder(out)
     cache_p = Path(cache) if cache else out / "pushes"
     t0 = time.perf_counter()
@@ -702,41 +754,111 @@ def run_trace_study(
     for name in scenarios:
         rows += sweep_rows(_load(name), backends, sigmas, reps, cache_p, samples, progress)
     df = pd.DataFrame(rows)
+    this_run = {"command": command, "commit": commit, "backends": list(backends)}
+    sources = [this_run]
+    if prev is not None:
+        ran = set(zip(df["scenario"], df["backend"], strict=True))
+        old = prev["sweeps"]
+        kept = {b for sc, b in zip(old["scenario"], old["backend"], strict=True) if (sc, b) not in ran}
+        merged = merge_sweeps(prev["sweeps"], df)
+        for src in prev["sources"]:
+            left = [b for b in src["backends"] if b in kept]
+            if left:
+                sources.insert(len(sources) - 1, {**src, "backends": left})
+        df = merged
     summ = summarize(df, ["scenario", "backend", "sigma_deg"])
     calib = calibration(df[df["sigma_deg"] > 0])
 
     # how long to push: the Figure 5 triangle at sigma = 1 deg, analytic data
-    drows = []
-    tri = _load("figure5-triangle")
-    for T in durations:
-        sc_T = replace(with_duration(tri, T), sweep=tri.sweep)
-        drows += sweep_rows(sc_T, ["analytic"], [1.0], duration_reps, cache_p, samples, progress)
-    ddf = pd.DataFrame(drows)
+    if prev is not None and "analytic" not in backends and prev["duration"] is not None:
+        ddf, duration_source = prev["duration"], prev["duration_source"]
+        if list(durations) != prev["info"].get("durations") or duration_reps != prev["info"].get(
+            "duration_reps"
+        ):
+            raise ScenarioError(
+                "the kept duration part has other durations or reps than this run", key="--merge"
+            )
+    else:
+        drows = []
+        tri = _load("figure5-triangle")
+        for T in durations:
+            sc_T = replace(with_duration(tri, T), sweep=tri.sweep)
+            drows += sweep_rows(sc_T, ["analytic"], [1.0], duration_reps, cache_p, samples, progress)
+        ddf, duration_source = pd.DataFrame(drows), {"command": command, "commit": commit}
     dsum = summarize(ddf, ["duration"])
     elapsed = time.perf_counter() - t0
+    this_run["elapsed_s"] = elapsed
 
-    atomic_write_text(out / "sweeps.csv", df.to_csv(index=False, float_format="%.9g"))
-    atomic_write_text(out / "sweeps_summary.csv", summ.to_csv(index=False, float_format="%.6g"))
-    atomic_write_text(out / "duration.csv", ddf.to_csv(index=False, float_format="%.9g"))
-    atomic_write_text(out / "duration_summary.csv", dsum.to_csv(index=False, float_format="%.6g"))
-    _plot_duration(out / "duration.png", dsum)
     info = {
         "command": command,
         "commit": commit,
-        "backends": list(backends),
+        "backends": list(dict.fromkeys(df["backend"])),
+        "skipped": skipped,
+        "sources": sources,
+        "duration_source": duration_source,
         "samples": samples,
         "durations": list(durations),
         "elapsed_s": elapsed,
         "calibration": calib,
         "reps": reps,
         "duration_reps": duration_reps,
+        "sigmas": [float(x) for x in sigmas],
+        "scenarios": list(scenarios),
         "sigma_floor_deg": SIGMA_FLOOR_DEG,
         "lr_level": LR_LEVEL,
         "gof_level": GOF_LEVEL,
     }
+    atomic_write_text(out / "sweeps.csv", df.to_csv(index=False, float_format="%.9g"))
+    atomic_write_text(out / "sweeps_summary.csv", summ.to_csv(index=False, float_format="%.6g"))
+    atomic_write_text(out / "duration.csv", ddf.to_csv(index=False, float_format="%.9g"))
+    atomic_write_text(out / "duration_summary.csv", dsum.to_csv(index=False, float_format="%.6g"))
+    _plot_duration(out / "duration.png", dsum)
     atomic_write_text(out / "info.json", json.dumps(info, indent=1) + "\n")
     _write_md(out / "summary.md", summ, dsum, info)
     return {"summary": summ, "duration": dsum, "info": info}
+
+
+def _previous_run(
+    out: Path, reps: int, samples: int | None, sigmas: Sequence[float], scenarios: Sequence[str]
+) -> dict[str, Any] | None:
+    """What ``merge`` keeps from ``out``: its sweeps.csv rows, duration.csv rows (None if
+    absent), info.json and the sources of its rows (an info.json written before sources
+    were recorded is one source: its command, commit, backends and wall time). None when
+    ``out`` has no sweeps.csv. ScenarioError (key ``--merge``) when that run's reps,
+    samples, sigmas or scenarios differ from this one's."""
+    from pushpose.errors import ScenarioError
+
+    sweeps = out / "sweeps.csv"
+    if not sweeps.exists():
+        return None
+    info_p = out / "info.json"
+    if not info_p.exists():
+        raise ScenarioError(f"{info_p} is missing: cannot tell how its rows were made", key="--merge")
+    info = json.loads(info_p.read_text())
+    old = pd.read_csv(sweeps)
+    mine = {"reps": reps, "samples": samples}
+    theirs = {k: info.get(k) for k in mine}
+    if theirs != mine:
+        raise ScenarioError(f"{info_p} has {theirs}, this run {mine}: rows not comparable", key="--merge")
+    old_sigmas = sorted(set(old["sigma_deg"].astype(float)))
+    old_scen = set(old["scenario"])
+    if old_sigmas != sorted(float(x) for x in sigmas) or not old_scen <= set(scenarios):
+        raise ScenarioError(
+            f"{sweeps} has sigmas {old_sigmas} and scenarios {sorted(old_scen)}: rows not comparable",
+            key="--merge",
+        )
+    sources = info.get("sources") or [
+        {k: info.get(k) for k in ("command", "commit", "backends", "elapsed_s")}
+    ]
+    dpath = out / "duration.csv"
+    return {
+        "sweeps": old,
+        "info": info,
+        "sources": sources,
+        "duration": pd.read_csv(dpath) if dpath.exists() else None,
+        "duration_source": info.get("duration_source")
+        or {"command": info.get("command"), "commit": info.get("commit")},
+    }
 
 
 def _plot_duration(path: Path, dsum: pd.DataFrame) -> None:
@@ -774,11 +896,33 @@ def _write_md(path: Path, summ: pd.DataFrame, dsum: pd.DataFrame, info: dict) ->
     samples = (
         "every start of each sweep" if info["samples"] is None else f"{info['samples']} starts per sweep"
     )
+    sources = info.get("sources") or [info]
+    if len(sources) == 1:
+        made = [
+            f"Written by `{info['command']}` at commit `{info['commit']}` "
+            f"(wall time {info['elapsed_s']:.0f} s). See the module docstring for the methods and outcomes."
+        ]
+    else:
+        made = [
+            "Written by several runs of the study, merged by (scenario, backend) (`--merge`: each run "
+            "replaces the rows of the data it ran and keeps the others); see the module docstring for "
+            "the methods and outcomes. The rows of",
+            "",
+            *[
+                f"- {', '.join(src['backends'])}: `{src['command']}` at commit `{src['commit']}` "
+                f"(wall time {src['elapsed_s']:.0f} s)"
+                for src in sources
+            ],
+            "",
+            f"The duration part: `{info['duration_source']['command']}` at commit "
+            f"`{info['duration_source']['commit']}`.",
+        ]
+    skipped = [f"Skipped (unavailable here): {n}: {why}" for n, why in info.get("skipped", {}).items()]
     lines = [
         "# Pose from the whole tactile trace",
         "",
-        f"Written by `{info['command']}` at commit `{info['commit']}` "
-        f"(wall time {info['elapsed_s']:.0f} s). See the module docstring for the methods and outcomes.",
+        *made,
+        *skipped,
         f"Data: {', '.join(info['backends'])}; {samples}; "
         f"noise repetitions per sample and sigma > 0: {info['reps']}; sensing assumes noise "
         f"max(sigma, {info['sigma_floor_deg']} deg).",
@@ -1318,8 +1462,9 @@ def mismatch_report(
     lines = [
         "# Wrong answers on engine data: model mismatch",
         "",
-        "Written by `python -m pushpose.studies.trace_study --part mismatch --out reports/trace` "
-        f"at commit `{commit}` from `reports/trace/sweeps.csv` (no new pushes). "
+        "Written by `python -m pushpose.studies.trace_study --part mismatch "
+        + "".join(f"--backend {b} " for b in backends)
+        + f"--out reports/trace` at commit `{commit}` from `reports/trace/sweeps.csv` (no new pushes). "
         "Figure 5 triangle. `bias` is the same sample's "
         "s0 error on the noise-free engine trace (sigma = 0: model mismatch alone); `mismatch` is the "
         "engine-minus-analytic RMS over the trace at the true start, over the assumed noise "
@@ -1414,16 +1559,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         default="sweeps",
         help="sweeps and durations; mu, contact.mu: support, finger friction unknown; frontier: long pushes",
     )
+    p.add_argument(
+        "--merge",
+        action="store_true",
+        help="sweeps: keep OUT/sweeps.csv's rows of every (scenario, backend) not run now "
+        "(and its duration part unless analytic is run); the summaries cover them all",
+    )
     args = p.parse_args(argv)
     from pushpose.errors import BackendUnavailable, ScenarioError
 
-    for b in args.backends or ():
-        try:
-            if b != "analytic":
-                backend_spec(b)
-        except (ScenarioError, BackendUnavailable) as exc:
-            print(f"error: {exc}".splitlines()[0], file=sys.stderr)
-            return 2
+    try:
+        check_backends(args.backends or ())
+    except (ScenarioError, BackendUnavailable) as exc:
+        print(f"error: {exc}".splitlines()[0], file=sys.stderr)
+        return 2
     if args.part == "mismatch":
         mismatch_report(args.out, *([args.backends] if args.backends else []))
         print((Path(args.out) / "mismatch.md").read_text())
@@ -1449,16 +1598,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             stem = "_".join([stem, *backends])
         print((Path(args.out) / f"{stem}_summary.md").read_text())
         return 0 if len(df) else 1
-    res = run_trace_study(
-        args.out,
-        reps=args.reps or 3,
-        samples=args.samples,
-        backends=args.backends or DEFAULT_BACKENDS,
-        cache=args.cache,
-        command=" ".join(
-            ["python -m pushpose.studies.trace_study", *(argv if argv is not None else sys.argv[1:])]
-        ),
-    )
+    try:
+        res = run_trace_study(
+            args.out,
+            reps=args.reps or 3,
+            samples=args.samples,
+            backends=args.backends,
+            cache=args.cache,
+            merge=args.merge,
+            command=" ".join(
+                ["python -m pushpose.studies.trace_study", *(argv if argv is not None else sys.argv[1:])]
+            ),
+        )
+    except ScenarioError as exc:
+        print(f"error: {exc}".splitlines()[0], file=sys.stderr)
+        return 2
     print(res["summary"].to_string())
     print(res["duration"].to_string())
     print(res["info"])

@@ -146,3 +146,25 @@ def test_cli_experiment(tmp_path, cache, capsys):
     assert main(["experiment", "--out", str(tmp_path), "--samples", "0", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "sigma" in err and "--samples" in err
+
+
+def test_default_backends_skip_the_unavailable(tmp_path, cache, monkeypatch, capsys):
+    """Without ``backends`` the experiment runs analytic and every available engine of the
+    registry; an unavailable one is printed and listed as skipped, with its install hint."""
+    from pushpose import registry
+    from pushpose.registry import BackendInfo
+
+    hint = "install it with: pip install nosuch"
+    infos = [
+        BackendInfo("analytic", "x:Y", True, version="1"),
+        BackendInfo("nosuch", "x:Y", False, error=f"backend 'nosuch' is unavailable; {hint}"),
+    ]
+    monkeypatch.setattr(registry, "list_backends", lambda: infos)
+    df = run_experiment(
+        tmp_path, scenarios=(TRIANGLE,), sigmas_deg=(0.0,), samples=[0.002], progress=False, workers=1
+    )
+    assert df.attrs["backends"] == ["analytic"] and set(df.backend) == {"analytic"}
+    assert hint in df.attrs["skipped"]["nosuch"]
+    assert f"skipped-unavailable: nosuch: backend 'nosuch' is unavailable; {hint}" in capsys.readouterr().err
+    md = (tmp_path / "experiment_summary.md").read_text()
+    assert "Backends: analytic." in md and "Skipped (unavailable here): nosuch" in md

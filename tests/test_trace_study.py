@@ -1,0 +1,130 @@
+"""The trace study's data sources: every available engine by default, the unavailable ones
+reported as skipped, and a run on new engines merged beside the committed rows."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from pushpose import registry
+from pushpose.errors import ScenarioError
+from pushpose.registry import BackendInfo
+from pushpose.studies.trace_study import default_backends, main, merge_sweeps, run_trace_study
+
+HINT = "pip install nosuch-engine"
+
+
+@pytest.fixture
+def missing_engine(monkeypatch):
+    """A registered engine whose module does not exist (the registry's own availability check
+    decides; nothing is imported but that missing module)."""
+    monkeypatch.setitem(registry._EXTRA, "nosuch", ("nosuch_module_for_tests:Simulator", HINT))
+    registry._CACHE.pop("nosuch", None)
+    return "nosuch"
+
+
+@pytest.fixture
+def fake_registry(monkeypatch):
+    """The registry's listing replaced: analytic, pymunk and mujoco available, an engine
+    named 'aardvark' available (sorted after the core ones), one unavailable."""
+    infos = [
+        BackendInfo("aardvark", "x:Y", True, version="1"),
+        BackendInfo("analytic", "x:Y", True, version="1"),
+        BackendInfo("broken", "x:Y", False, error=f"backend 'broken' is unavailable; install: {HINT}"),
+        BackendInfo("mujoco", "x:Y", True, version="1"),
+        BackendInfo("pymunk", "x:Y", True, version="1"),
+    ]
+    monkeypatch.setattr(registry, "list_backends", lambda: infos)
+
+
+def test_default_backends_are_every_available_engine(fake_registry, capsys):
+    names, skipped = default_backends()
+    assert names == ["analytic", "pymunk", "mujoco", "mujoco@best", "aardvark"]
+    assert list(skipped) == ["broken"] and HINT in skipped["broken"]
+    err = capsys.readouterr().err
+    assert "skipped-unavailable: broken" in err and HINT in err
+
+
+def test_an_unavailable_engine_is_skipped_by_the_registrys_check(missing_engine, monkeypatch, capsys):
+    # the real registry listing, with the other engines' imports stubbed out to stay cheap
+    real = registry.get_backend
+
+    def get(name):
+        if name == missing_engine:
+            return real(name)
+        return type("Sim", (), {"version": staticmethod(lambda: "1"), "settings": ()})
+
+    monkeypatch.setattr(registry, "get_backend", get)
+    names, skipped = default_backends()
+    assert missing_engine not in names and names[0] == "analytic"
+    assert "nosuch_module_for_tests" in skipped[missing_engine] and HINT in skipped[missing_engine]
+    assert f"skipped-unavailable: {missing_engine}" in capsys.readouterr().err
+
+
+def test_an_explicit_unavailable_backend_is_refused(missing_engine, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["--backend", missing_engine, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and missing_engine in err[0] and HINT in err[0]
+    assert not out.exists()
+
+
+def _rows(scenario: str, backend: str, n: int, tag: float) -> pd.DataFrame:
+    return pd.DataFrame({"scenario": scenario, "backend": backend, "s0": range(n), "tag": tag})
+
+
+def test_merge_replaces_only_the_data_run_again():
+    old = pd.concat(
+        [_rows("tri", "analytic", 3, 0), _rows("tri", "pymunk", 3, 0), _rows("hex", "analytic", 2, 0)]
+    )
+    new = pd.concat([_rows("tri", "pymunk", 3, 1), _rows("tri", "drake", 3, 1), _rows("hex", "drake", 2, 1)])
+    m = merge_sweeps(old, new)
+    assert len(m) == 3 + 3 + 3 + 2 + 2
+    got = m.groupby(["scenario", "backend"], sort=False)["tag"].agg(["size", "min", "max"])
+    assert got.loc[("tri", "analytic")].tolist() == [3, 0, 0]  # kept
+    assert got.loc[("tri", "pymunk")].tolist() == [3, 1, 1]  # replaced, not doubled
+    assert got.loc[("hex", "analytic")].tolist() == [2, 0, 0]
+    assert got.loc[("tri", "drake")].tolist() == [3, 1, 1]
+    # each scenario's rows together, in order of first appearance
+    assert list(dict.fromkeys(m["scenario"])) == ["tri", "hex"]
+    assert (m["scenario"].iloc[:9] == "tri").all()
+
+
+@pytest.mark.slow  # two tiny study runs (2 starts, a 0.5 s push) with an engine
+def test_a_merged_run_keeps_the_earlier_rows(tmp_path, monkeypatch):
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path / "tables"))
+    out = tmp_path / "trace"
+    small = dict(
+        scenarios=("hexagon",),
+        sigmas=(0.0, 1.0),
+        reps=1,
+        durations=(0.5,),
+        duration_reps=1,
+        samples=2,
+        progress=False,
+    )
+    run_trace_study(out, backends=["analytic"], command="first", **small)
+    first = pd.read_csv(out / "sweeps.csv")
+    duration = (out / "duration.csv").read_text()
+    run_trace_study(out, backends=["pymunk"], command="second", merge=True, **small)
+    both = pd.read_csv(out / "sweeps.csv")
+    pd.testing.assert_frame_equal(both[both.backend == "analytic"].reset_index(drop=True), first)
+    assert (both.backend == "pymunk").sum() == len(first)
+    assert (out / "duration.csv").read_text() == duration  # analytic data, not run again
+    info = json.loads((out / "info.json").read_text())
+    assert [(s["command"], s["backends"]) for s in info["sources"]] == [
+        ("first", ["analytic"]),
+        ("second", ["pymunk"]),
+    ]
+    assert info["duration_source"]["command"] == "first"
+    summ = pd.read_csv(out / "sweeps_summary.csv")
+    assert set(summ.backend) == {"analytic", "pymunk"}
+    md = (out / "summary.md").read_text()
+    assert "`first`" in md and "`second`" in md
+    # rows made with other settings are not merged, and nothing is written
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    with pytest.raises(ScenarioError, match="not comparable"):
+        run_trace_study(out, backends=["pymunk"], merge=True, **{**small, "reps": 2})
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
