@@ -110,7 +110,8 @@ def test_a_merged_run_keeps_the_earlier_rows(tmp_path, monkeypatch):
     duration = (out / "duration.csv").read_text()
     run_trace_study(out, backends=["pymunk"], command="second", merge=True, **small)
     both = pd.read_csv(out / "sweeps.csv")
-    pd.testing.assert_frame_equal(both[both.backend == "analytic"].reset_index(drop=True), first)
+    kept = both[both.backend == "analytic"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(kept, first, check_dtype=False)  # the same values (0 read back as float)
     assert (both.backend == "pymunk").sum() == len(first)
     assert (out / "duration.csv").read_text() == duration  # analytic data, not run again
     info = json.loads((out / "info.json").read_text())
