@@ -1538,7 +1538,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--backend",
         action="append",
         dest="backends",
-        help="analytic, ENGINE or ENGINE@RECIPE (a scorecard recipe, e.g. mujoco@best); repeatable",
+        help="analytic, ENGINE or ENGINE@RECIPE (a scorecard recipe, e.g. mujoco@best); repeatable "
+        "(default: analytic and every available engine, mujoco@best beside mujoco)",
     )
     p.add_argument(
         "--ideal-step",
