@@ -48,7 +48,6 @@ import time
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +59,7 @@ from pushpose.errors import BackendError, BackendUnavailable, ScenarioError
 from pushpose.fingerprint import engine_identity, fingerprint, scenario_identity
 from pushpose.jobs import Job, JsonFile, run_jobs
 from pushpose.scenario import Scenario, load_scenario
+from pushpose.scenarios import bundled_path
 
 __all__ = [
     "CORE_BACKENDS",
@@ -102,9 +102,9 @@ def resolve_scenario(path: str | Path) -> Scenario:
     folder is looked up among the bundled scenarios."""
     p = Path(path)
     if not p.exists() and p.suffix == ".toml":
-        bundled = resources.files("pushpose.scenarios").joinpath(p.name)
+        bundled = bundled_path(p.name)
         if bundled.is_file():
-            p = Path(str(bundled))
+            p = bundled
     return load_scenario(p)
 
 
