@@ -79,10 +79,11 @@ class BulletSimulator(EngineSimulator):
         return None
 
     @classmethod
-    def raw_step_seconds(cls, scenario: Scenario, steps: int = 300, **overrides: Any) -> float:
-        """CPU time (s) of one bare ``stepSimulation`` (with the finger's drive) on the push
-        model of ``scenario`` with these settings
-        (see :mod:`pushpose.engines.bullet.timing`), the denominator of the overhead."""
+    def raw_step_seconds(cls, scenario: Scenario, steps: int | None = None, **overrides: Any) -> float:
+        """CPU time (s) of one engine step of the push of ``scenario`` with these settings:
+        its first ``steps`` steps (default all, the settling's too) replayed with their
+        drive and no read-out (see :mod:`pushpose.engines.bullet.timing`), the denominator
+        of the overhead."""
         from .timing import raw_step_seconds
 
         return raw_step_seconds(scenario, cls(**overrides).settings_for(scenario), steps)

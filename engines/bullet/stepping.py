@@ -93,9 +93,18 @@ class PushRun:
                     part.body, part.feet, pb.TORQUE_CONTROL, forces=list(-part.loads), physicsClientId=bm.cid
                 )
 
-    def _settle(self, bm: BulletModel, pose: tuple[float, float, float], dt: float) -> None:
+    def settle_steps(self, dt: float) -> int:
+        """The ``stepSimulation`` calls of the settling before the push (step ``dt``, s)."""
+        return math.ceil(float(self.settings["settle_time"]) / dt - 1e-9)
+
+    def _settle(
+        self, bm: BulletModel, pose: tuple[float, float, float], dt: float, limit: int | None = None
+    ) -> int:
+        """Settle the feet under their loads with the object held at ``pose`` and the finger
+        still (at most ``limit`` steps: the raw timer's shorter replays); return the steps taken."""
         zero = np.zeros(2)
-        for _ in range(math.ceil(float(self.settings["settle_time"]) / dt - 1e-9)):
+        n = self.settle_steps(dt) if limit is None else min(limit, self.settle_steps(dt))
+        for _ in range(n):
             self._set_object(bm, pose)
             self._drive(bm, zero, zero)
             pb.stepSimulation(physicsClientId=bm.cid)
@@ -106,6 +115,17 @@ class PushRun:
                 pb.resetJointState(part.body, link, q, 0.0, physicsClientId=bm.cid)
             for link in part.holds:
                 pb.resetJointState(part.body, link, 0.0, 0.0, physicsClientId=bm.cid)
+        return n
+
+    def interval(self, t_a: float, t_b: float, dt: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """The steps from output time ``t_a`` to ``t_b`` (s) at most ``dt`` (s) long:
+        (their length h s, their times (n + 1,) s, the finger's targets there (n + 1, 2) m);
+        step k drives the finger from target k to k + 1."""
+        span = t_b - t_a
+        n_sub = max(1, math.ceil(span / dt - 1e-9))
+        h = span / n_sub
+        ts = t_a + h * np.arange(n_sub + 1)
+        return h, ts, self.motion.position(ts)
 
     # -- the run ------------------------------------------------------------------------
 
@@ -114,7 +134,7 @@ class PushRun:
         u0 = float(finger.u_internal(sc.start.u0))
         pose0 = initial_pose(finger, obj, sc.start.s0, u0)
         dt_req = float(st["dt"])
-        self._settle(bm, pose0, dt_req)
+        settle = self._settle(bm, pose0, dt_req)
 
         t_out = output_grid(sc.duration, sc.output_dt)
         n_out = len(t_out)
@@ -134,20 +154,16 @@ class PushRun:
         limit = speed_limit(self.motion, t_out, float(st["max_speed"]))
         max_pen = float(st["max_penetration"])
         pen_max = track_max = 0.0
-        steps = 0
+        steps = settle  # every stepSimulation of the push, the settling's too
         h_set = dt_req
         h_min = dt_req
         for i in range(n_out - 1):
-            t_a = float(t_out[i])
-            span = float(t_out[i + 1]) - t_a
-            n_sub = max(1, math.ceil(span / dt_req - 1e-9))
-            h = span / n_sub
+            h, ts, targets = self.interval(float(t_out[i]), float(t_out[i + 1]), dt_req)
+            n_sub = len(ts) - 1
             if h != h_set:
                 pb.setPhysicsEngineParameter(fixedTimeStep=h, physicsClientId=bm.cid)
                 h_set = h
             h_min = min(h_min, h)
-            ts = t_a + h * np.arange(n_sub + 1)
-            targets = self.motion.position(ts)
             for k in range(n_sub):
                 self._drive(bm, targets[k], (targets[k + 1] - targets[k]) / h)
                 pb.stepSimulation(physicsClientId=bm.cid)
@@ -210,6 +226,7 @@ class PushRun:
                 "feet_bodies": len(bm.bodies),
                 "support_pressure": self.pressure.kind,
                 "steps": int(steps),
+                "settle_steps": int(settle),
                 "dt_min_s": float(h_min),
                 "finger_height_m": BODY_Z,
             },
