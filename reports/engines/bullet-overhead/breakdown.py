@@ -5,7 +5,8 @@ own; beside it the raw timer (``BulletSimulator.raw_step_seconds``, the code che
 and the per-step time of ``stepSimulation`` over the push's first 300 steps (the steps
 the timer before the fix replayed) and over all of them.
 
-Run: nice -n 10 .venv/bin/python reports/engines/bullet-overhead/breakdown.py OUT.json [RECIPE...]
+Run: nice -n 10 .venv/bin/python reports/engines/bullet-overhead/breakdown.py OUT.json [--once] [RECIPE...]
+(``--once``: no warm-up push and one raw timing, for the 70 s pushes of ``best``)
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from pushpose.engines.bullet import BulletSimulator, stepping
+from pushpose.engines.bullet import model as model_mod
 from pushpose.engines.bullet import readout as readout_mod
 from pushpose.studies.scorecard import OVERHEAD_PROBES, overhead_probe
 
@@ -54,11 +56,13 @@ class Timed:
         return call
 
 
-def one(settings: dict[str, Any], scenario: Any) -> dict[str, Any]:
+def one(settings: dict[str, Any], scenario: Any, once: bool = False) -> dict[str, Any]:
+    """The breakdown of one push (after a warm-up push unless ``once``) and the raw timer
+    (the minimum of 2 runs unless ``once``)."""
     sim = BulletSimulator(**settings)
     st = sim.settings_for(scenario)
     timed = Timed(stepping.pb)
-    saved = stepping.pb, readout_mod.pb, stepping.PushRun._settle
+    saved = stepping.pb, readout_mod.pb, model_mod.pb, stepping.PushRun._settle
     settle = stepping.PushRun._settle
 
     def _settle(self: Any, *a: Any, **k: Any) -> Any:
@@ -67,19 +71,20 @@ def one(settings: dict[str, Any], scenario: Any) -> dict[str, Any]:
         timed.phase = "push"
         return n
 
-    stepping.pb = readout_mod.pb = timed
+    stepping.pb = readout_mod.pb = model_mod.pb = timed
     stepping.PushRun._settle = _settle
     try:
-        sim._simulate(scenario, st)  # warm (first build of the process)
+        if not once:
+            sim._simulate(scenario, st)  # warm (first build of the process)
         timed.cpu.clear(), timed.calls.clear(), timed.step_cpu.clear()
         timed.phase = "build"
         t0 = CLOCK()
         tr = sim._simulate(scenario, st)
         total = CLOCK() - t0
     finally:
-        stepping.pb, readout_mod.pb, stepping.PushRun._settle = saved
+        stepping.pb, readout_mod.pb, model_mod.pb, stepping.PushRun._settle = saved
     steps = np.asarray(timed.step_cpu)
-    raw = min(BulletSimulator.raw_step_seconds(scenario, **settings) for _ in range(2))
+    raw = min(BulletSimulator.raw_step_seconds(scenario, **settings) for _ in range(1 if once else 2))
     by = {f"{p}/{n}": {"cpu_s": c, "calls": timed.calls[p, n]} for (p, n), c in sorted(timed.cpu.items())}
     pb_total = sum(timed.cpu.values())
     return {
@@ -91,6 +96,7 @@ def one(settings: dict[str, Any], scenario: Any) -> dict[str, Any]:
         "step_mean_all_s": float(steps.mean()),
         "step_mean_last700_s": float(steps[300:].mean()),
         "raw_step_s": raw,
+        "build_cpu_s": sum(c for (p, _), c in timed.cpu.items() if p == "build"),
         "pybullet_calls_cpu_s": pb_total,
         "python_glue_cpu_s": total - pb_total,
         "by_call": by,
@@ -98,13 +104,15 @@ def one(settings: dict[str, Any], scenario: Any) -> dict[str, Any]:
 
 
 def main(argv: list[str]) -> int:
+    once = "--once" in argv
+    argv = [a for a in argv if a != "--once"]
     out, names = Path(argv[0]), argv[1:]
     doc: dict[str, Any] = {"command": " ".join(["breakdown.py", *argv]), "rows": []}
     for name, _, settings, _ in BulletSimulator.scorecard_recipes:
         if names and name not in names:
             continue
         for key, probe, s0 in OVERHEAD_PROBES:
-            r = one(dict(settings), overhead_probe(probe, s0))
+            r = one(dict(settings), overhead_probe(probe, s0), once)
             doc["rows"].append({"recipe": name, "probe": key, **r})
             print(name, key, {k: v for k, v in r.items() if k != "by_call"}, flush=True)
     tmp = out.with_name(out.name + ".tmp")
