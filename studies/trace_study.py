@@ -638,10 +638,51 @@ def _lr_summary(g: pd.DataFrame, m: str, amb: pd.Series) -> dict[str, float]:
 
 
 def calibration(df: pd.DataFrame) -> dict[str, float]:
-    """Share of unique-and-right trace answers whose true s0 is within 2 s0_std."""
+    """Share of unique trace answers (right or wrong) whose true s0 is within 2 s0_std."""
     u = df[(df["trace_outcome"].isin(["success", "wrong"])) & np.isfinite(df.get("trace_s0_std", np.nan))]
     inside = (u["trace_s0_err"].abs() <= 2 * u["trace_s0_std"]).mean() if len(u) else math.nan
     return {"unique_answers": len(u), "inside_2_std": float(inside)}
+
+
+def calibration_by_backend(df: pd.DataFrame) -> dict[str, dict[str, float]]:
+    """:func:`calibration` of each data source's rows at sigma > 0, in the rows' order of
+    backends. The issue's target (95 % +- 3 %) is the analytic data's: ``s0_std`` carries the
+    reading noise only, not an engine's own error from the model."""
+    d = df[df["sigma_deg"] > 0]
+    return {str(b): calibration(d[d["backend"] == b]) for b in dict.fromkeys(d["backend"])}
+
+
+def _calibration_line(info: dict) -> str:
+    """The summary's calibration sentence: per data source (when recorded), then pooled."""
+    pooled = info["calibration"]
+    per = info.get("calibration_by_backend") or {}
+    parts = [f"{b} {100 * c['inside_2_std']:.1f} % of {c['unique_answers']}" for b, c in per.items()]
+    head = "Calibration (unique trace answers, sigma > 0): the true s0 within 2 s0_std in "
+    if not parts:
+        return head + f"{100 * pooled['inside_2_std']:.1f} % of {pooled['unique_answers']}."
+    return (
+        head
+        + "; ".join(parts)
+        + f"; all sources pooled {100 * pooled['inside_2_std']:.1f} % of {pooled['unique_answers']}. "
+        + "The target (95 % +- 3 %) is the analytic data's: s0_std carries the reading noise, not an "
+        + "engine's own error from the model."
+    )
+
+
+def render_summary(out_dir: str | Path) -> dict[str, Any]:
+    """Rewrite ``summary.md`` (and the calibration entries of ``info.json``) from the
+    committed ``sweeps.csv``, ``sweeps_summary.csv``, ``duration_summary.csv`` and
+    ``info.json`` of ``out_dir``, without running anything; returns the new info."""
+    out = Path(out_dir)
+    df = pd.read_csv(out / "sweeps.csv")
+    summ = pd.read_csv(out / "sweeps_summary.csv")
+    dsum = pd.read_csv(out / "duration_summary.csv")
+    info = json.loads((out / "info.json").read_text())
+    info["calibration"] = calibration(df[df["sigma_deg"] > 0])
+    info["calibration_by_backend"] = calibration_by_backend(df)
+    atomic_write_text(out / "info.json", json.dumps(info, indent=1) + "\n")
+    _write_md(out / "summary.md", summ, dsum, info)
+    return info
 
 
 def _md_table(df: pd.DataFrame, cols: Sequence[str]) -> list[str]:
@@ -800,6 +841,7 @@ def run_trace_study(
         "durations": list(durations),
         "elapsed_s": elapsed,
         "calibration": calib,
+        "calibration_by_backend": calibration_by_backend(df),
         "reps": reps,
         "duration_reps": duration_reps,
         "sigmas": [float(x) for x in sigmas],
@@ -927,8 +969,7 @@ def _write_md(path: Path, summ: pd.DataFrame, dsum: pd.DataFrame, info: dict) ->
         f"noise repetitions per sample and sigma > 0: {info['reps']}; sensing assumes noise "
         f"max(sigma, {info['sigma_floor_deg']} deg).",
         "",
-        "Calibration (unique trace answers, sigma > 0): the true s0 within 2 s0_std in "
-        f"{100 * info['calibration']['inside_2_std']:.1f} % of {info['calibration']['unique_answers']}.",
+        _calibration_line(info),
         "",
         "## Figure 5 sweeps: success over all traces",
         "",
@@ -1556,9 +1597,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
     p.add_argument(
         "--part",
-        choices=["sweeps", "mu", "contact.mu", "frontier", "mismatch"],
+        choices=["sweeps", "mu", "contact.mu", "frontier", "mismatch", "summary"],
         default="sweeps",
-        help="sweeps and durations; mu, contact.mu: support, finger friction unknown; frontier: long pushes",
+        help="sweeps and durations; mu, contact.mu: support, finger friction unknown; frontier: long pushes; "
+        "summary: summary.md rewritten from the committed csv files",
     )
     p.add_argument(
         "--merge",
@@ -1574,6 +1616,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ScenarioError, BackendUnavailable) as exc:
         print(f"error: {exc}".splitlines()[0], file=sys.stderr)
         return 2
+    if args.part == "summary":
+        render_summary(args.out)
+        print((Path(args.out) / "summary.md").read_text().split("\n## ")[0])
+        return 0
     if args.part == "mismatch":
         mismatch_report(args.out, *([args.backends] if args.backends else []))
         print((Path(args.out) / "mismatch.md").read_text())

@@ -129,3 +129,55 @@ def test_a_merged_run_keeps_the_earlier_rows(tmp_path, monkeypatch):
     with pytest.raises(ScenarioError, match="not comparable"):
         run_trace_study(out, backends=["pymunk"], merge=True, **{**small, "reps": 2})
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+
+
+def test_calibration_is_reported_per_data_source(tmp_path):
+    """Two sources counted by hand: analytic 2 of 3 unique answers within 2 s0_std, the
+    engine 1 of 2 (its ambiguous row and its sigma-0 row are not counted); the summary is
+    re-rendered from the files alone, with the per-source shares and the pooled 3 of 5."""
+    from pushpose.studies.trace_study import calibration_by_backend, render_summary
+
+    rows = [
+        # backend, sigma, outcome, s0 error (m), s0_std (m)
+        ("analytic", 0.5, "success", 0.0005, 0.001),
+        ("analytic", 0.5, "wrong", 0.0030, 0.001),
+        ("analytic", 1.0, "success", -0.0019, 0.001),
+        ("analytic", 1.0, "ambiguous", 0.0100, 0.001),
+        ("eng", 0.5, "success", 0.0001, 0.001),
+        ("eng", 0.5, "success", 0.0021, 0.001),
+        ("eng", 0.0, "success", 0.0050, 0.001),
+    ]
+    df = pd.DataFrame(rows, columns=["backend", "sigma_deg", "trace_outcome", "trace_s0_err", "trace_s0_std"])
+    per = calibration_by_backend(df)
+    assert per == {
+        "analytic": {"unique_answers": 3, "inside_2_std": pytest.approx(2 / 3)},
+        "eng": {"unique_answers": 2, "inside_2_std": 0.5},
+    }
+    out = tmp_path / "trace"
+    out.mkdir()
+    df.to_csv(out / "sweeps.csv", index=False)
+    from pushpose.studies.trace_study import METHODS
+
+    summ = pd.DataFrame(
+        {
+            "scenario": "s",
+            "backend": "analytic",
+            "sigma_deg": 0.5,
+            "method": list(METHODS),
+            "success_all": 0.5,
+        }
+    )
+    for c in ("traces", "success", "ambiguous", "wrong", "none", "no_data", "wrong_all"):
+        summ[c] = 1
+    summ["ambiguous_true_found"] = summ["success_where_ideal_success"] = 1.0
+    summ.to_csv(out / "sweeps_summary.csv", index=False)
+    summ.drop(columns=["scenario", "backend", "sigma_deg"]).assign(duration=0.5).to_csv(
+        out / "duration_summary.csv", index=False
+    )
+    info = {"command": "c", "commit": "x", "elapsed_s": 1.0, "backends": ["analytic", "eng"], "samples": None}
+    info |= {"reps": 1, "sigma_floor_deg": 0.1, "calibration": {}}
+    (out / "info.json").write_text(json.dumps(info))
+    new = render_summary(out)
+    assert new["calibration"] == {"unique_answers": 5, "inside_2_std": pytest.approx(3 / 5)}
+    text = (out / "summary.md").read_text()
+    assert "analytic 66.7 % of 3; eng 50.0 % of 2; all sources pooled 60.0 % of 5" in text
