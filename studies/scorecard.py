@@ -40,8 +40,12 @@ scorecard never reaches into a backend's modules.
 The overhead is a correct measurement only when both sides time the same steps of the same
 model: the push runs ``steps`` engine steps and more (read-out, checks), so its CPU time is
 at least ``steps`` raw steps and the ratio is at least 1 up to timing noise. Both sides are
-taken as the minimum of :data:`OVERHEAD_REPEATS` runs (the first push of a process also
-loads numba's cache and the engine), which removes one-off costs from each side alike.
+taken as the minimum of at least :data:`OVERHEAD_REPEATS` runs and until
+:data:`OVERHEAD_BUDGET_S` of CPU time was spent on that side (at most
+:data:`OVERHEAD_MAX_REPEATS` runs): the first push of a process also loads numba's cache and
+the engine, and single CPU timings of a short push spread widely even on an idle machine
+(MuJoCo's default 1.21-1.70, Drake's on the ellipse 1.16-1.82 as minima of 2;
+``reports/engines/overhead-spread/``), so a short push is timed more often than a long one.
 
 Output in ``out`` (atomic): ``scorecard.json`` (every figure, with the command), and
 ``scorecard.md``; with ``docs``, the table replaces the block between
@@ -55,7 +59,7 @@ import dataclasses
 import json
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -211,8 +215,26 @@ def _accuracy(metrics: pd.DataFrame, durations: Mapping[str, float]) -> dict[str
     }
 
 
-#: Runs of the push and of the raw steps whose minimum each side of the overhead takes.
+#: Fewest runs of the push and of the raw steps whose minimum each side of the overhead takes.
 OVERHEAD_REPEATS = 2
+#: Each side is run again until it has spent this much CPU time (s), up to
+#: :data:`OVERHEAD_MAX_REPEATS` runs: a 0.3 s push is timed 10 times, a 20 s one twice.
+OVERHEAD_BUDGET_S = 3.0
+OVERHEAD_MAX_REPEATS = 10
+
+
+def _repeated_min(run: Callable[[], float]) -> tuple[float, int]:
+    """The smallest of repeated CPU timings ``run()`` (s): at least :data:`OVERHEAD_REPEATS`
+    runs, then more until :data:`OVERHEAD_BUDGET_S` was spent, at most
+    :data:`OVERHEAD_MAX_REPEATS`; returns (minimum, runs)."""
+    times: list[float] = []
+    while len(times) < OVERHEAD_MAX_REPEATS and (
+        len(times) < OVERHEAD_REPEATS or sum(times) < OVERHEAD_BUDGET_S
+    ):
+        times.append(run())
+    return min(times), len(times)
+
+
 #: The overhead probes: (row key, bundled scenario, s0 m). The triangle is the Figure 5 push;
 #: the ellipse (a disc finger, 1 s, the contact kept throughout, turning the ellipse by
 #: 224 deg) is where Drake re-poses its tangent wall and pymunk steps a 1024-gon every step.
@@ -244,8 +266,8 @@ def overhead_target_met(row: Mapping[str, Any]) -> bool | None:
 
 def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
     """One push's CPU time (s), its steps, the raw step CPU time (s) of the same model from
-    the backend's ``raw_step_seconds`` and their ratio; each side the minimum of
-    :data:`OVERHEAD_REPEATS` runs."""
+    the backend's ``raw_step_seconds`` and their ratio; each side the minimum of repeated
+    runs (:func:`_repeated_min`; ``runs``: how many each side took)."""
     from pushpose.registry import get_backend
 
     cls = get_backend(recipe.engine)
@@ -259,27 +281,31 @@ def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
     if reason:  # the recipe cannot model this probe: say why, as ``pushpose run`` would
         out["note"] = "not modelled: " + (reason[1] if isinstance(reason, tuple) else reason)
         return out
-    cpus = []
-    for _ in range(OVERHEAD_REPEATS):
-        try:  # the backend's own push (``_simulate``, the PushSimulator contract): CPU seconds
-            cpu0 = time.process_time()
-            traj = sim._simulate(scenario, sim.settings_for(scenario))
-            cpus.append(time.process_time() - cpu0)
-        except Exception as exc:  # a failed push is a figure we cannot give, not a crash
-            out["note"] = f"push failed: {type(exc).__name__}: {exc}"
-            return out
-    cpu = min(cpus)
+    pushed = {}
+
+    def push() -> float:  # the backend's own push (``_simulate``, the PushSimulator contract)
+        cpu0 = time.process_time()
+        pushed["traj"] = sim._simulate(scenario, sim.settings_for(scenario))
+        return time.process_time() - cpu0
+
+    try:
+        cpu, push_runs = _repeated_min(push)
+    except Exception as exc:  # a failed push is a figure we cannot give, not a crash
+        out["note"] = f"push failed: {type(exc).__name__}: {exc}"
+        return out
+    traj = pushed["traj"]
     steps = traj.meta.get("steps")
     out.update(cpu_s=cpu, steps=steps, cpu_per_push_s=cpu / scenario.duration)
     if not steps:
         out["note"] = "the backend reports no step count (meta['steps'])"
         return out
     try:  # a timer that fails is a figure we cannot give, said in the table, as a failed push
-        raw = min(float(cls.raw_step_seconds(scenario, **settings)) for _ in range(OVERHEAD_REPEATS))
+        raw, raw_runs = _repeated_min(lambda: float(cls.raw_step_seconds(scenario, **settings)))
     except Exception as exc:
         out["note"] = f"raw step timing failed: {type(exc).__name__}: {exc}"
         return out
     out["raw_step_s"] = raw
+    out["runs"] = [push_runs, raw_runs]
     out["overhead"] = cpu / (float(steps) * raw)
     return out
 
@@ -480,6 +506,8 @@ def run_scorecard(
         "overhead_probes": [{"key": k, "scenario": n, "s0_m": s0} for k, n, s0 in OVERHEAD_PROBES],
         "overhead_target": OVERHEAD_TARGET,
         "overhead_repeats": OVERHEAD_REPEATS,
+        "overhead_budget_s": OVERHEAD_BUDGET_S,
+        "overhead_max_repeats": OVERHEAD_MAX_REPEATS,
         "rows": rows,
     }
     md = markdown(doc)
@@ -550,7 +578,12 @@ def markdown(doc: Mapping[str, Any]) -> str:
         + "".join(f"; column 'overhead, {p['scenario']}': {p['scenario']}, s0 = {p['s0_m']} m" for p in extra)
         + ") ÷ (steps × CPU time of a raw engine step, "
         "the backend's `raw_step_seconds` on the same model), each the minimum of "
-        f"{doc.get('overhead_repeats', 1)} runs"
+        + (
+            f"at least {doc['overhead_repeats']} runs and until {doc['overhead_budget_s']:g} s of CPU "
+            f"(at most {doc['overhead_max_repeats']})"
+            if "overhead_budget_s" in doc
+            else f"{doc.get('overhead_repeats', 1)} runs"
+        )
         + (f"; the target is ≤ {target}× on every probe" if extra else "")
         + ".",
         "",

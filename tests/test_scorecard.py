@@ -237,3 +237,18 @@ def test_a_failing_raw_timer_is_a_note_not_a_crash(monkeypatch):
     o = sc_mod._overhead(r, sc_mod.overhead_probe("figure5-triangle", 0.05))
     assert math.isnan(o["overhead"]) and o["note"] == "raw step timing failed: RuntimeError: boom"
     assert o["steps"] > 0  # the push itself ran
+
+
+def test_overhead_timings_repeat_short_pushes_more():
+    # each side's minimum: at least OVERHEAD_REPEATS runs, then until OVERHEAD_BUDGET_S of CPU
+    # was spent, at most OVERHEAD_MAX_REPEATS (counted on timings given by hand)
+    def timer(values):
+        it = iter(values)
+        return lambda: next(it)
+
+    long = [10.0, 9.0, 8.0]
+    assert sc_mod._repeated_min(timer(long)) == (9.0, sc_mod.OVERHEAD_REPEATS)
+    half = [0.6, 0.5, 0.7, 0.4, 0.5, 0.6, 0.9, 0.9]  # 3.3 s after 6 runs
+    assert sc_mod._repeated_min(timer(half)) == (0.4, 6)
+    short = [0.01] * 20
+    assert sc_mod._repeated_min(timer(short)) == (0.01, sc_mod.OVERHEAD_MAX_REPEATS)
