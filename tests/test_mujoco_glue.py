@@ -19,8 +19,9 @@ from pushpose.engines.contact_rows import PolygonLookup
 from pushpose.engines.mujoco import model as mm
 from pushpose.engines.mujoco import stepping
 from pushpose.engines.mujoco.timing import push_step_sizes
-from pushpose.geometry import PolygonShape
+from pushpose.geometry import PolygonShape, make_finger, make_object
 from pushpose.scenario import load_scenario
+from pushpose.trajectory import output_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -129,3 +130,52 @@ def test_the_float_polygon_lookup_is_the_numpy_one(seed):
         dist = np.linalg.norm(shape.vertices - p, axis=1)
         k, dk = look.nearest_vertex(float(p[0]), float(p[1]))
         assert (k, dk) == (int(np.argmin(dist)), float(dist.min()))
+
+
+@pytest.mark.parametrize("dt", [1e-3, 0.0015, 0.004])
+def test_the_batched_targets_are_the_row_by_row_ones_bit_for_bit(dt):
+    # oracle: FingerMotion.position on each output interval's own step times, t_a + h k + h
+    # (the last row: t_a + h of the interval before), as the loop computed them per row
+    sc = _friction_push(0.2)
+    obj, finger = make_object(sc.object, file=sc.source), make_finger(sc.finger)
+    settings = mb.MujocoSimulator(reference_check=False, dt=dt).settings_for(sc)
+    pm = mm.build_model(
+        obj,
+        settings,
+        mass=sc.object.mass,
+        plane_mu=sc.plane.mu,
+        g=sc.plane.g,
+        finger=finger,
+        contact_mu=sc.contact.mu,
+    )
+    run = stepping.PushRun(pm, sc, obj, finger, settings)
+    t_out = output_grid(sc.duration, sc.output_dt)
+    plan, targets = run.plan_steps(t_out, dt)
+    assert [(h, n) for h, n, _ in plan[:-1]] == push_step_sizes(sc, dt)  # as the raw timer steps
+    h = dt
+    for i, (h_i, n_sub, first) in enumerate(plan):
+        t_a = float(t_out[i])
+        if i == len(t_out) - 1:
+            assert h_i == h and n_sub == 1
+            expect = run.motion.position(t_a + h)[None, :]
+        else:
+            span = t_out[i + 1] - t_a
+            n = max(1, int(np.ceil(span / dt - 1e-9)))
+            h = span / n
+            assert (h_i, n_sub) == (h, n)
+            expect = run.motion.position(t_a + h * np.arange(n) + h)
+        np.testing.assert_array_equal(np.array(targets[first : first + n_sub]), expect)
+    assert len(targets) == plan[-1][2] + 1
+
+
+def test_the_float_finger_velocity_is_numpys():
+    # oracle: the loop's former numpy form, np.subtract(target, q, out=v); v /= h
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        target, q = rng.normal(scale=0.1, size=2), rng.normal(scale=0.1, size=2)
+        h = float(rng.uniform(1e-4, 2e-3))
+        v = np.empty(2)
+        np.subtract(target, q, out=v)
+        v /= h
+        (tx, ty), (qx, qy) = target.tolist(), q.tolist()
+        assert [(tx - qx) / h, (ty - qy) / h] == v.tolist()

@@ -28,14 +28,15 @@ def check_health(pm: MujocoModel, data: mujoco.MjData, t: float, speed_limit: fl
     ``kind`` is ``"nan"`` for bad or non-finite values, ``"unstable"`` for full contact or
     constraint buffers and for an object faster than ``speed_limit`` (m/s).
     """
-    counts = data.warning.number
+    counts = data.warning.number.tolist()
     for warning, kind in _BAD_WARNINGS:
         if counts[warning] > 0:
             raise BackendError(f"MuJoCo raised {warning.name} by t = {t:.6g} s", kind=kind, t=t)
-    if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+    qvel = data.qvel
+    if not (np.isfinite(data.qpos).all() and np.isfinite(qvel).all()):
         raise BackendError(f"the MuJoCo state is not finite at t = {t:.6g} s", kind="nan", t=t)
     od = pm.obj_dof
-    speed = math.hypot(data.qvel[od], data.qvel[od + 1])
+    speed = math.hypot(*qvel[od : od + 2].tolist())
     if speed > speed_limit:
         raise BackendError(
             f"object speed {speed:.3g} m/s exceeds {speed_limit:.3g} m/s at t = {t:.6g} s",

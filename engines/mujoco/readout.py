@@ -42,16 +42,18 @@ class PushReadout(ContactRows):
         :meth:`record` checks this premise against the whole list on every output row.
         """
         d = self.d
-        j = d.ncon
+        return self._finger_first(d.contact.geom, d.ncon)
+
+    def _finger_first(self, geom: NDArray[np.int32], j: int) -> int:
+        """:meth:`finger_first` on the contact list's geom pairs ``geom`` (ncon, 2), ``j`` = ncon."""
         if j == 0:
             return 0
         fing = self.pm.finger_geom
-        tail = d.contact.geom[max(0, j - 8) : j].tolist()
+        tail = geom[j - 8 if j > 8 else 0 : j].tolist()
         while tail and fing in tail[-1]:
             tail.pop()
             j -= 1
         if j and not tail:  # eight or more finger contacts: scan on
-            geom = d.contact.geom
             while j and fing in geom[j - 1].tolist():
                 j -= 1
         return j
@@ -87,12 +89,16 @@ class PushReadout(ContactRows):
     def step_contacts(self, forces: bool) -> tuple[int, float, float, float]:
         """The per-step check's view of the finger-wall contacts in ``data``: (count, normal
         force N, tangential force N, min dist m); the forces are 0 unless ``forces``."""
-        j = self.finger_first()
-        ncon = self.d.ncon
+        d = self.d
+        ncon = d.ncon
+        if ncon == 0:
+            return 0, 0.0, 0.0, 0.0
+        contact = d.contact
+        j = self._finger_first(contact.geom, ncon)
         if j == ncon:
             return 0, 0.0, 0.0, 0.0
         normal, tangential = self.finger_forces(j) if forces else (0.0, 0.0)
-        return ncon - j, normal, tangential, min(self.d.contact.dist[j:ncon].tolist())
+        return ncon - j, normal, tangential, min(contact.dist[j:ncon].tolist())
 
     def finger_contacts(self) -> tuple[int, Array, float, float]:
         """Finger-wall contacts in ``data``: (count, mean point (3,), normal force N,
@@ -123,8 +129,9 @@ class PushReadout(ContactRows):
         pm, m, d, sc, r = self.pm, self.m, self.d, self.scenario, self.rows
         mujoco.mj_forward(m, d)
         oq, fq = pm.obj_qpos, pm.finger_qpos
-        fpos = d.qpos[fq : fq + 2].copy()
-        x, y, th = (float(v) for v in d.qpos[oq : oq + 3])
+        qpos = d.qpos
+        fpos = qpos[fq : fq + 2].copy()
+        x, y, th = qpos[oq : oq + 3].tolist()
         r["finger"][i] = fpos
         r["pose"][i] = (x, y, math.degrees(th))
         cnt, pos, force, tangential = self.finger_contacts()

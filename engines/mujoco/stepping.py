@@ -56,6 +56,32 @@ class PushRun(PushReadout):
 
     # -- the run -------------------------------------------------------------------------
 
+    def plan_steps(self, t_out: np.ndarray, dt_req: float) -> tuple[list[tuple[float, int, int]], list]:
+        """The steps of the push: per output row ``i`` (of ``t_out``, (n_out,) s) the step
+        size h (s), the number of sub-steps to the next row and the index of its first step
+        in the targets; and the targets, the prescribed finger positions p(t + h) (m) one
+        step ahead of every step, as a list of [x, y] (the last row's: the step a next row
+        would take). All targets come from one :meth:`FingerMotion.position` call on the
+        step times the row-by-row loop used, ``t_a + h k + h``, so the same numbers."""
+        n_out = len(t_out)
+        plan = []
+        times = []
+        first = 0
+        h = dt_req
+        for i in range(n_out):
+            t_a = float(t_out[i])
+            if i == n_out - 1:
+                plan.append((h, 1, first))
+                times.append(np.array([t_a + h]))
+                break
+            span = t_out[i + 1] - t_a
+            n_sub = max(1, math.ceil(span / dt_req - 1e-9))
+            h = float(span / n_sub)
+            plan.append((h, n_sub, first))
+            times.append(t_a + h * np.arange(n_sub) + h)
+            first += n_sub
+        return plan, self.motion.position(np.concatenate(times)).tolist()
+
     def run(self) -> Trajectory:
         pm, m, d, sc, st = self.pm, self.m, self.d, self.scenario, self.settings
         oq, fq, fd = pm.obj_qpos, pm.finger_qpos, pm.finger_dof
@@ -74,32 +100,38 @@ class PushRun(PushReadout):
         v_limit = speed_limit(self.motion, t_out, float(st["max_speed"]))
         watch = ContactWatch(int(st["lost_contact_steps"]), self.gap_max)
         fg, wg = pm.finger_geom, pm.wall_geom
-
         pen_max = 0.0
         track_max = 0.0
         steps = 0
-        h = h_min = dt_req
+        h_min = dt_req
+        plan, targets_all = self.plan_steps(t_out, dt_req)
+        step_contacts = self.step_contacts
+        switch = self.switch_friction
+        slide_ratio_mu = SLIDE_RATIO * self.mu_c
+        solref_friction = m.pair_solreffriction
+        pair = pm.finger_pair
         # views into data: the finger's coordinates and velocities (set in place each step)
         qpos_f, qvel_f = d.qpos[fq : fq + 2], d.qvel[fd : fd + 2]
-        fpos = np.empty((0, 2))
         for i in range(n_out):
             t_a = float(t_out[i])
+            h, n_sub, first = plan[i]
             if i == n_out - 1:  # the last row: the velocity a next step would get
-                d.qvel[fd : fd + 2] = (self.motion.position(t_a + h) - qpos_f) / h
+                tx, ty = targets_all[first]
+                qx, qy = qpos_f.tolist()
+                qvel_f[0] = (tx - qx) / h
+                qvel_f[1] = (ty - qy) / h
                 self.record(i, t_a)
                 break
-            span = t_out[i + 1] - t_a
-            n_sub = max(1, math.ceil(span / dt_req - 1e-9))
-            h = span / n_sub
             m.opt.timestep = h
             h_min = min(h_min, h)
-            ts = t_a + h * np.arange(n_sub)
-            targets = self.motion.position(ts + h)
-            if len(fpos) != n_sub:
-                fpos = np.empty((n_sub, 2))
+            targets = targets_all[first : first + n_sub]
+            fpos = []
+            qx, qy = qpos_f.tolist()
             for k in range(n_sub):
-                np.subtract(targets[k], qpos_f, out=qvel_f)
-                qvel_f /= h
+                # (p(t + h) - q) / h in floats: numpy's float64 operations, the same bits
+                tx, ty = targets[k]
+                qvel_f[0] = (tx - qx) / h
+                qvel_f[1] = (ty - qy) / h
                 if k == 0:
                     # mj_step is checkPos, checkVel, forward, checkAcc, Euler: the row's
                     # read-out needs the forward pass of this state, so the step reuses it
@@ -111,29 +143,32 @@ class PushRun(PushReadout):
                 else:
                     mujoco.mj_step(m, d)
                 steps += 1
-                fpos[k] = qpos_f
-                # the contacts in data now describe the start of this step (time ts[k])
-                cnt, f_n, f_t, dmin = self.step_contacts(self.switch_friction)
-                if self.switch_friction and f_n > 0.0:  # the friction time constant for the
-                    # next step by this one's zone: on the cone sliding, inside it sticking
-                    sliding = abs(f_t) >= SLIDE_RATIO * self.mu_c * f_n
-                    m.pair_solreffriction[pm.finger_pair, 0] = self.tcf_slide if sliding else self.tcf_stick
+                q = qpos_f.tolist()
+                fpos.append(q)
+                qx, qy = q
+                # the contacts in data now describe the start of this step (time t_k)
+                cnt, f_n, f_t, dmin = step_contacts(switch)
+                if switch and f_n > 0.0:  # the friction time constant for the next step
+                    # by this one's zone: on the cone sliding, inside it sticking
+                    sliding = abs(f_t) >= slide_ratio_mu * f_n
+                    solref_friction[pair, 0] = self.tcf_slide if sliding else self.tcf_stick
                 if cnt:
                     pen = -dmin
                     if pen > pen_max:
                         pen_max = pen
                         if pen > max_pen:
+                            t_k = float(t_a + h * k)
                             raise BackendError(
                                 f"the finger penetrates the object by {pen:.3g} m "
-                                f"(max_penetration {max_pen:.3g} m) at t = {ts[k]:.6g} s",
+                                f"(max_penetration {max_pen:.3g} m) at t = {t_k:.6g} s",
                                 kind="penetration",
-                                t=float(ts[k]),
+                                t=t_k,
                             )
                     watch.seen()
                 else:  # geom poses in data are still those of the step's start
                     gap = mujoco.mj_geomDistance(m, d, fg, wg, 1e-3, None)
-                    watch.update(float(ts[k]), False, gap)
-            err = fpos - targets
+                    watch.update(float(t_a + h * k), False, gap)
+            err = np.array(fpos) - np.array(targets)
             far = int(np.argmax((err * err).sum(axis=1)))
             track_max = max(track_max, math.hypot(*err[far]))
             check_health(pm, d, float(t_out[i + 1]), v_limit)
