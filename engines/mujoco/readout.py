@@ -66,14 +66,14 @@ class PushReadout(ContactRows):
         ncon = d.ncon
         if j == ncon:
             return 0.0, 0.0
-        contact = d.contact
+        contact = d.contact  # one view of the list for all its fields
         geoms = contact.geom[j:ncon].tolist()
         frames = contact.frame[j:ncon].tolist()  # rows of 9: normal (geom1 -> geom2), tangents
         wall = self.pm.wall_geom
         normal = tangential = 0.0
         for k, g in enumerate(geoms):
             mujoco.mj_contactForce(m, d, j + k, f6)
-            a, b, c = f6[0], f6[1], f6[2]
+            a, b, c = f6[:3].tolist()  # floats: numpy's float64 arithmetic, faster
             n0, n1, n2, t0, t1, t2, u0, u1, u2 = frames[k]
             # the force in the contact frame acts on geom2; n points from the finger to the
             # walls: the force on the walls in world axes, frame^T f (x, y only), and n
@@ -107,8 +107,10 @@ class PushReadout(ContactRows):
         :meth:`finger_first`)."""
         d = self.d
         ncon = d.ncon
-        j = self.finger_first()
-        if j and (d.contact.geom[:j] == self.pm.finger_geom).any():
+        contact = d.contact
+        geom = contact.geom
+        j = self._finger_first(geom, ncon)
+        if j and (geom[:j] == self.pm.finger_geom).any():
             raise BackendError(
                 f"MuJoCo listed a finger contact before a support contact at t = {d.time:.6g} s",
                 kind="numerical",
@@ -117,7 +119,7 @@ class PushReadout(ContactRows):
         if j == ncon:
             return 0, np.zeros(3), 0.0, 0.0
         normal, tangential = self.finger_forces(j)
-        pos = d.contact.pos[j:ncon]
+        pos = contact.pos[j:ncon]
         return ncon - j, pos[0].copy() if ncon - j == 1 else pos.mean(axis=0), normal, tangential
 
     def record(self, i: int, t: float) -> None:
