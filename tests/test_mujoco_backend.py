@@ -646,4 +646,5 @@ def test_output_grid_ends_at_the_duration():
     motion = FingerMotion.from_segments(sc.motion)
     assert np.max(np.abs(tr.finger - motion.position(tr.t))) < 1e-9
     assert tr.meta["dt_min_s"] <= 1e-3 * (1 + 1e-9)
-    assert tr.meta["steps"] == 100
+    # 100 push steps of 1 ms after the settling's 50 (settle_time 0.05 s at the model's 1 ms)
+    assert (tr.meta["steps"], tr.meta["settle_steps"]) == (150, 50)

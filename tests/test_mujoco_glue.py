@@ -110,7 +110,7 @@ def test_the_raw_step_timer_steps_as_the_push_does():
     sc = triangle(0.05)
     traj = mb.MujocoSimulator(reference_check=False, dt=0.0015).run(sc)
     sizes = push_step_sizes(sc, 0.0015)
-    assert sum(n for _, n in sizes) == traj.meta["steps"]
+    assert sum(n for _, n in sizes) == traj.meta["steps"] - traj.meta["settle_steps"]
     assert min(h for h, _ in sizes) == traj.meta["dt_min_s"]
 
 
@@ -179,3 +179,34 @@ def test_the_float_finger_velocity_is_numpys():
         v /= h
         (tx, ty), (qx, qy) = target.tolist(), q.tolist()
         assert [(tx - qx) / h, (ty - qy) / h] == v.tolist()
+
+
+def test_the_raw_step_timer_times_every_step_the_push_counts(monkeypatch):
+    # oracle: counted integrations. A MuJoCo step ends in one mj_Euler, inside mj_step or,
+    # at an output row, after the row's own mj_forward (stepping.PushRun). The push's
+    # meta["steps"] is every step it makes, the settling's included, and the raw timer makes
+    # exactly as many (the overhead divides the push's CPU by steps x the raw step, so both
+    # must count the same steps).
+    sc = triangle(0.05)
+    calls = {"n": 0}
+    step, euler = mujoco.mj_step, mujoco.mj_Euler
+
+    def counted_step(m, d):
+        calls["n"] += 1
+        step(m, d)
+
+    def counted_euler(m, d):
+        calls["n"] += 1
+        euler(m, d)
+
+    monkeypatch.setattr(mujoco, "mj_step", counted_step)
+    monkeypatch.setattr(mujoco, "mj_Euler", counted_euler)
+    traj = mb.MujocoSimulator(reference_check=False).run(sc)
+    pushed, calls["n"] = calls["n"], 0
+    assert traj.meta["steps"] == pushed
+    assert traj.meta["settle_steps"] == 50  # settle_time 0.05 s at the default 1 ms
+    mb.MujocoSimulator.raw_step_seconds(sc)
+    assert calls["n"] == pushed
+    calls["n"] = 0
+    mb.MujocoSimulator.raw_step_seconds(sc, steps=80)
+    assert calls["n"] == 80

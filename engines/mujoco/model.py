@@ -387,8 +387,9 @@ cached_model = _MODELS.cached(
 )
 
 
-def settle(pm: MujocoModel, data: mujoco.MjData, duration: float) -> None:
-    """Let the supports sink to equilibrium with the object and finger held still.
+def settle(pm: MujocoModel, data: mujoco.MjData, duration: float) -> int:
+    """Let the supports sink to equilibrium with the object and finger held still for
+    ``duration`` (s) of ``mj_step``; returns the number of steps taken.
 
     Afterwards the vertical coordinates keep their settled values, the planar ones are
     restored, every velocity is zero, the time is 0 and ``mj_forward`` has run.
@@ -398,7 +399,8 @@ def settle(pm: MujocoModel, data: mujoco.MjData, duration: float) -> None:
     q_planar = data.qpos[oq : oq + 3].copy()
     fq, fd = pm.finger_qpos, pm.finger_dof
     q_finger = data.qpos[fq : fq + 2].copy() if fq >= 0 else None
-    for _ in range(math.ceil(duration / m.opt.timestep - 1e-9)):
+    n = math.ceil(duration / m.opt.timestep - 1e-9)
+    for _ in range(n):
         data.qvel[od : od + 3] = 0.0
         if q_finger is not None:
             data.qvel[fd : fd + 2] = 0.0
@@ -409,6 +411,7 @@ def settle(pm: MujocoModel, data: mujoco.MjData, duration: float) -> None:
     data.qvel[:] = 0.0
     data.time = 0.0
     mujoco.mj_forward(m, data)
+    return n
 
 
 def support_normal_forces(pm: MujocoModel, data: mujoco.MjData) -> Array:

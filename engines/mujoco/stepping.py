@@ -90,7 +90,7 @@ class PushRun(PushReadout):
         d.qpos[fq : fq + 2] = 0.0
         if self.switch_friction:  # a push starts in the sticking zone's time constant
             m.pair_solreffriction[pm.finger_pair, 0] = self.tcf_stick
-        settle(pm, d, float(st["settle_time"]))
+        settle_steps = settle(pm, d, float(st["settle_time"]))
 
         t_out = output_grid(sc.duration, sc.output_dt)
         n_out = len(t_out)
@@ -185,7 +185,10 @@ class PushRun(PushReadout):
                 "support_points": int(pm.n_support),
                 "support": pm.support,
                 "support_pressure": scenario_pressure(sc, self.obj).kind,
-                "steps": int(steps),
+                # every mj_step of the push, the settling's included (as Drake and Bullet
+                # count theirs): what the push's CPU time pays for, the overhead's steps
+                "steps": int(steps + settle_steps),
+                "settle_steps": int(settle_steps),
                 "dt_min_s": float(h_min),
             },
         )

@@ -36,10 +36,12 @@ def push_step_sizes(sc: Scenario, dt: float) -> list[tuple[float, int]]:
 
 def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = None) -> float:
     """Mean process CPU time (s) of one ``mj_step`` on the model a push of ``sc`` with the
-    full settings ``st`` builds, settled, over the push's own steps (its first ``steps``
-    of them; all of them by default), each of the push's step size, with the finger's
-    velocity set along its path (the push's own contacts: a model at rest solves faster,
-    and the first steps, while the object starts, solve slower than the rest)."""
+    full settings ``st`` builds, over the push's own steps as its ``meta["steps"]`` counts
+    them: the settling (:func:`~.model.settle`, timed whole, at the model's own step) and
+    then the push's steps (its first ``steps`` minus the settling's of all of them; all by
+    default), each of the push's step size, with the finger's velocity set along its path
+    (the push's own contacts: a model at rest solves faster, and the first steps, while the
+    object starts, solve slower than the rest)."""
     obj, finger = make_object(sc.object, file=sc.source), make_finger(sc.finger)
     pm = build_model(
         obj,
@@ -55,17 +57,17 @@ def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = No
     d.qpos[pm.obj_qpos : pm.obj_qpos + 3] = initial_pose(
         finger, obj, sc.start.s0, float(finger.u_internal(sc.start.u0))
     )
-    settle(pm, d, float(st["settle_time"]))
     m = pm.model
     hs = np.concatenate([np.full(n, h) for h, n in push_step_sizes(sc, float(st["dt"]))])
-    if steps is not None:
-        hs = hs[:steps]
     t = np.concatenate([[0.0], np.cumsum(hs)])
     v = np.diff(FingerMotion.from_segments(sc.motion).position(t), axis=0) / hs[:, None]
     fd = pm.finger_dof
     start = time.process_time()
+    n_settle = settle(pm, d, float(st["settle_time"]))
+    if steps is not None:
+        hs = hs[: max(0, steps - n_settle)]
     for k, h in enumerate(hs):
         m.opt.timestep = h
         d.qvel[fd : fd + 2] = v[k]
         mujoco.mj_step(m, d)
-    return (time.process_time() - start) / len(hs)
+    return (time.process_time() - start) / (n_settle + len(hs))
