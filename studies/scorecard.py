@@ -39,13 +39,14 @@ scorecard never reaches into a backend's modules.
 
 The overhead is a correct measurement only when both sides time the same steps of the same
 model: the push runs ``steps`` engine steps and more (read-out, checks), so its CPU time is
-at least ``steps`` raw steps and the ratio is at least 1 up to timing noise. Both sides are
-taken as the minimum of at least :data:`OVERHEAD_REPEATS` runs and until
-:data:`OVERHEAD_BUDGET_S` of CPU time was spent on that side (at most
-:data:`OVERHEAD_MAX_REPEATS` runs): the first push of a process also loads numba's cache and
-the engine, and single CPU timings of a short push spread widely even on an idle machine
-(MuJoCo's default 1.21-1.70, Drake's on the ellipse 1.16-1.82 as minima of 2;
-``reports/engines/overhead-spread/``), so a short push is timed more often than a long one.
+at least ``steps`` raw steps and the ratio is at least 1 up to timing noise. After a first
+push (which gives the step count and takes the process's first-call costs), the two sides
+are timed in interleaved pairs, push then raw steps and raw steps then push in turn, at
+least :data:`OVERHEAD_MIN_PAIRS` and until :data:`OVERHEAD_BUDGET_S` of CPU time was spent
+(at most :data:`OVERHEAD_MAX_PAIRS`, an odd number); the figure is the median of the pair
+ratios and its spread (lowest, highest, quartiles, count) is kept beside it and printed in
+the table. Each side's minimum over separate runs, the earlier method, moved by up to 0.6
+between runs (``reports/engines/overhead-spread/README.md`` has the measured comparison).
 
 Output in ``out`` (atomic): ``scorecard.json`` (every figure, with the command), and
 ``scorecard.md``; with ``docs``, the table replaces the block between
@@ -215,24 +216,65 @@ def _accuracy(metrics: pd.DataFrame, durations: Mapping[str, float]) -> dict[str
     }
 
 
-#: Fewest runs of the push and of the raw steps whose minimum each side of the overhead takes.
-OVERHEAD_REPEATS = 2
-#: Each side is run again until it has spent this much CPU time (s), up to
-#: :data:`OVERHEAD_MAX_REPEATS` runs: a 0.3 s push is timed 10 times, a 20 s one twice.
-OVERHEAD_BUDGET_S = 3.0
-OVERHEAD_MAX_REPEATS = 10
+#: Fewest (push, raw) pairs the overhead's median is taken over; odd, so the median is one
+#: pair's ratio (and ``cpu_s`` / (``steps`` x ``raw_step_s``) is exactly the figure).
+OVERHEAD_MIN_PAIRS = 3
+#: Pairs are timed until both sides together have spent this much CPU time (s), up to
+#: :data:`OVERHEAD_MAX_PAIRS` pairs (odd): a 0.3 s push gets 9-11 pairs, a 20 s one 3.
+OVERHEAD_BUDGET_S = 6.0
+OVERHEAD_MAX_PAIRS = 11
+#: Kept for older scorecard files and callers: the fewest timings of each side.
+OVERHEAD_REPEATS = OVERHEAD_MIN_PAIRS
 
 
-def _repeated_min(run: Callable[[], float]) -> tuple[float, int]:
-    """The smallest of repeated CPU timings ``run()`` (s): at least :data:`OVERHEAD_REPEATS`
-    runs, then more until :data:`OVERHEAD_BUDGET_S` was spent, at most
-    :data:`OVERHEAD_MAX_REPEATS`; returns (minimum, runs)."""
-    times: list[float] = []
-    while len(times) < OVERHEAD_MAX_REPEATS and (
-        len(times) < OVERHEAD_REPEATS or sum(times) < OVERHEAD_BUDGET_S
+def _paired_timings(push: Callable[[], float], raw: Callable[[], float]) -> list[tuple[float, float]]:
+    """Interleaved CPU timings of the overhead's two sides: pairs (``push()`` s, ``raw()`` s
+    per step), the push first in even pairs and the raw steps first in odd ones, so that a
+    slow drift of the machine or the process hits both sides of a pair alike and neither
+    side is always the one run just after the other. At least :data:`OVERHEAD_MIN_PAIRS`,
+    then more until :data:`OVERHEAD_BUDGET_S` of CPU was spent (``steps`` raw steps
+    counting as ``steps x raw``: the caller passes ``raw`` scaled), at most
+    :data:`OVERHEAD_MAX_PAIRS`, and always an odd number."""
+    pairs: list[tuple[float, float]] = []
+    spent = 0.0
+    while len(pairs) < OVERHEAD_MAX_PAIRS and (
+        len(pairs) < OVERHEAD_MIN_PAIRS or spent < OVERHEAD_BUDGET_S or len(pairs) % 2 == 0
     ):
-        times.append(run())
-    return min(times), len(times)
+        if len(pairs) % 2 == 0:
+            p = push()
+            r = raw()
+        else:
+            r = raw()
+            p = push()
+        pairs.append((p, r))
+        spent += p + r
+    return pairs
+
+
+def pair_overhead(pairs: Sequence[tuple[float, float]], steps: int) -> dict[str, Any]:
+    """The overhead from interleaved timings ``pairs`` of (push CPU s, raw CPU s of
+    ``steps`` steps): each pair's ratio push / raw, the figure the median pair's (an odd
+    count: a real pair; an even one: the lower middle), with that pair's ``cpu_s`` and
+    ``raw_step_s`` (s per step), and the spread of the ratios: ``overhead_min``,
+    ``overhead_max``, ``overhead_q1`` / ``overhead_q3`` (quartiles, linear interpolation),
+    ``pairs`` (the count), ``pair_ratios`` (in timing order)."""
+    if not pairs:
+        raise ValueError("pair_overhead: no timings")
+    ratios = [p / r for p, r in pairs]
+    order = sorted(range(len(ratios)), key=ratios.__getitem__)
+    mid = order[(len(ratios) - 1) // 2]
+    q1, q3 = np.percentile(ratios, [25, 75])
+    return {
+        "overhead": ratios[mid],
+        "cpu_s": pairs[mid][0],
+        "raw_step_s": pairs[mid][1] / steps,
+        "overhead_min": min(ratios),
+        "overhead_max": max(ratios),
+        "overhead_q1": float(q1),
+        "overhead_q3": float(q3),
+        "pairs": len(ratios),
+        "pair_ratios": ratios,
+    }
 
 
 #: The overhead probes: (row key, bundled scenario, s0 m). The triangle is the Figure 5 push;
@@ -266,8 +308,12 @@ def overhead_target_met(row: Mapping[str, Any]) -> bool | None:
 
 def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
     """One push's CPU time (s), its steps, the raw step CPU time (s) of the same model from
-    the backend's ``raw_step_seconds`` and their ratio; each side the minimum of repeated
-    runs (:func:`_repeated_min`; ``runs``: how many each side took)."""
+    the backend's ``raw_step_seconds`` and their ratio, from interleaved pairs of timings
+    (:func:`_paired_timings`, :func:`pair_overhead`): the figure ``overhead`` is the median
+    pair's ratio, with the spread of all pairs' ratios (``overhead_min`` / ``_max`` /
+    ``_q1`` / ``_q3``, ``pairs``). A first push, not timed into a pair, gives the step
+    count and takes the process's first-call costs (``first_cpu_s``: its CPU time).
+    ``runs``: [pushes, raw timings] in the pairs."""
     from pushpose.registry import get_backend
 
     cls = get_backend(recipe.engine)
@@ -289,24 +335,33 @@ def _overhead(recipe: ScoreRecipe, scenario: Scenario) -> dict[str, Any]:
         return time.process_time() - cpu0
 
     try:
-        cpu, push_runs = _repeated_min(push)
+        first = push()
     except Exception as exc:  # a failed push is a figure we cannot give, not a crash
         out["note"] = f"push failed: {type(exc).__name__}: {exc}"
         return out
-    traj = pushed["traj"]
-    steps = traj.meta.get("steps")
-    out.update(cpu_s=cpu, steps=steps, cpu_per_push_s=cpu / scenario.duration)
+    steps = pushed["traj"].meta.get("steps")
+    out.update(cpu_s=first, steps=steps, cpu_per_push_s=first / scenario.duration, first_cpu_s=first)
     if not steps:
         out["note"] = "the backend reports no step count (meta['steps'])"
         return out
-    try:  # a timer that fails is a figure we cannot give, said in the table, as a failed push
-        raw, raw_runs = _repeated_min(lambda: float(cls.raw_step_seconds(scenario, **settings)))
+    n = int(steps)
+
+    failed = {"side": "push failed"}
+
+    def raw() -> float:  # the raw CPU time of the push's ``steps`` steps
+        failed["side"] = "raw step timing failed"
+        value = n * float(cls.raw_step_seconds(scenario, **settings))
+        failed["side"] = "push failed"
+        return value
+
+    try:  # a failed push or timer is a figure we cannot give, said in the table
+        pairs = _paired_timings(push, raw)
     except Exception as exc:
-        out["note"] = f"raw step timing failed: {type(exc).__name__}: {exc}"
+        out["note"] = f"{failed['side']}: {type(exc).__name__}: {exc}"
         return out
-    out["raw_step_s"] = raw
-    out["runs"] = [push_runs, raw_runs]
-    out["overhead"] = cpu / (float(steps) * raw)
+    out.update(pair_overhead(pairs, n))
+    out["cpu_per_push_s"] = out["cpu_s"] / scenario.duration
+    out["runs"] = [len(pairs), len(pairs)]
     return out
 
 
@@ -507,7 +562,8 @@ def run_scorecard(
         "overhead_target": OVERHEAD_TARGET,
         "overhead_repeats": OVERHEAD_REPEATS,
         "overhead_budget_s": OVERHEAD_BUDGET_S,
-        "overhead_max_repeats": OVERHEAD_MAX_REPEATS,
+        "overhead_min_pairs": OVERHEAD_MIN_PAIRS,
+        "overhead_max_pairs": OVERHEAD_MAX_PAIRS,
         "rows": rows,
     }
     md = markdown(doc)
@@ -538,10 +594,24 @@ def _f(x: Any, digits: int = 2, unit: str = "") -> str:
 
 
 def _overhead_cell(o: Mapping[str, Any]) -> str:
-    """One probe's overhead as a table cell: the ratio, else a dash and the reason."""
+    """One probe's overhead as a table cell: the ratio with the range of the pair ratios
+    and their count (older files: the ratio alone), else a dash and the reason."""
     if math.isfinite(o.get("overhead", math.nan)):
-        return _f(o.get("overhead"), 2, "×")
+        cell = _f(o.get("overhead"), 2, "×")
+        if "pairs" in o:
+            cell += f" ({_f(o['overhead_min'], 2)}–{_f(o['overhead_max'], 2)}, {o['pairs']} pairs)"
+        return cell
     return "— (" + o.get("note", "") + ")"
+
+
+def overhead_range_crosses(row: Mapping[str, Any], target: float = OVERHEAD_TARGET) -> bool:
+    """Whether any probe's range of pair ratios of ``row`` has ratios on both sides of
+    ``target``: its verdict (by the median pair) could read the other way in another run."""
+    for key, _, _ in OVERHEAD_PROBES:
+        o = row.get(key, {})
+        if "overhead_min" in o and o["overhead_min"] <= target < o["overhead_max"]:
+            return True
+    return False
 
 
 def markdown(doc: Mapping[str, Any]) -> str:
@@ -577,14 +647,27 @@ def markdown(doc: Mapping[str, Any]) -> str:
         f"s0 = {doc['overhead_probe']['s0_m']} m"
         + "".join(f"; column 'overhead, {p['scenario']}': {p['scenario']}, s0 = {p['s0_m']} m" for p in extra)
         + ") ÷ (steps × CPU time of a raw engine step, "
-        "the backend's `raw_step_seconds` on the same model), each the minimum of "
+        "the backend's `raw_step_seconds` on the same model), "
         + (
-            f"at least {doc['overhead_repeats']} runs and until {doc['overhead_budget_s']:g} s of CPU "
-            f"(at most {doc['overhead_max_repeats']})"
-            if "overhead_budget_s" in doc
-            else f"{doc.get('overhead_repeats', 1)} runs"
+            "the median of the ratios of interleaved (push, raw steps) pairs of timings, after a "
+            f"first push; at least {doc['overhead_min_pairs']} pairs and until "
+            f"{doc['overhead_budget_s']:g} s of CPU (at most {doc['overhead_max_pairs']}); in "
+            "brackets the lowest and highest pair ratio and the number of pairs"
+            if "overhead_min_pairs" in doc
+            else "each the minimum of "
+            + (
+                f"at least {doc['overhead_repeats']} runs and until {doc['overhead_budget_s']:g} s of CPU "
+                f"(at most {doc['overhead_max_repeats']})"
+                if "overhead_budget_s" in doc
+                else f"{doc.get('overhead_repeats', 1)} runs"
+            )
         )
-        + (f"; the target is ≤ {target}× on every probe" if extra else "")
+        + (
+            f"; the target is ≤ {target}× on every probe (by the median; 'range crosses': "
+            "some pair ratios lie on each side of it)"
+            if extra and "overhead_min_pairs" in doc
+            else (f"; the target is ≤ {target}× on every probe" if extra else "")
+        )
         + ".",
         "",
         "| engine | recipe | settings | worst max \\|Δu\\| | median max \\|Δu\\| | worst \\|Δθ_end\\| "
@@ -599,6 +682,7 @@ def markdown(doc: Mapping[str, Any]) -> str:
         over = _overhead_cell(o) + "".join(f" | {_overhead_cell(r.get(p['key'], {}))}" for p in extra)
         if extra:
             over += " | " + {True: "yes", False: "**no**", None: "—"}[r.get("overhead_target_met")]
+            over += " (range crosses)" if overhead_range_crosses(r, target) else ""
         pos = a["position_end_worst_m"]
         pos_mm = pos * 1e3 if math.isfinite(pos) else math.nan
         lines.append(

@@ -63,6 +63,10 @@ def test_rows_per_recipe_with_every_column(quick):
             o = r[key]
             assert o["steps"] > 0 and o["raw_step_s"] > 0, (key, o)
             assert o["overhead"] == pytest.approx(o["cpu_s"] / (o["steps"] * o["raw_step_s"]))
+            # the median of an odd number of pair ratios, inside their range
+            assert o["pairs"] % 2 == 1 and o["pairs"] >= sc_mod.OVERHEAD_MIN_PAIRS, (key, o)
+            assert o["overhead_min"] <= o["overhead_q1"] <= o["overhead"] <= o["overhead_q3"]
+            assert o["overhead_q3"] <= o["overhead_max"] and o["runs"] == [o["pairs"]] * 2
         assert r["overhead_target_met"] == sc_mod.overhead_target_met(r)
     conv = doc["rows"][0]["convergence"]
     n, e = zip(*sorted((int(k), v) for k, v in conv["n_curve"].items()), strict=True)
@@ -192,11 +196,14 @@ def test_markdown_and_docs_block(quick):
     row = next(x for x in md.splitlines() if x.startswith("| pymunk | default |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     o = doc["rows"][0]
+    verdict = {True: "yes", False: "**no**", None: "—"}[o["overhead_target_met"]]
     assert cells[-3:] == [
-        f"{o['overhead']['overhead']:.2f}×",
-        f"{o['overhead_ellipse']['overhead']:.2f}×",
-        {True: "yes", False: "**no**", None: "—"}[o["overhead_target_met"]],
+        f"{o['overhead']['overhead']:.2f}× ({o['overhead']['overhead_min']:.2f}–"
+        f"{o['overhead']['overhead_max']:.2f}, {o['overhead']['pairs']} pairs)",
+        sc_mod._overhead_cell(o["overhead_ellipse"]),
+        verdict + (" (range crosses)" if sc_mod.overhead_range_crosses(o) else ""),
     ]
+    assert "the median of the ratios of interleaved (push, raw steps) pairs" in md
     assert "(but pymunk's: 1, to fit the time)" in md  # the cut denominator is disclosed
     text = docs.read_text()
     assert text.startswith("# Backends\n\nbefore\n\n") and text.endswith("\n\nafter\n")
@@ -239,16 +246,61 @@ def test_a_failing_raw_timer_is_a_note_not_a_crash(monkeypatch):
     assert o["steps"] > 0  # the push itself ran
 
 
-def test_overhead_timings_repeat_short_pushes_more():
-    # each side's minimum: at least OVERHEAD_REPEATS runs, then until OVERHEAD_BUDGET_S of CPU
-    # was spent, at most OVERHEAD_MAX_REPEATS (counted on timings given by hand)
-    def timer(values):
-        it = iter(values)
-        return lambda: next(it)
+def _timer(values):
+    it = iter(values)
+    return lambda: next(it)
 
-    long = [10.0, 9.0, 8.0]
-    assert sc_mod._repeated_min(timer(long)) == (9.0, sc_mod.OVERHEAD_REPEATS)
-    half = [0.6, 0.5, 0.7, 0.4, 0.5, 0.6, 0.9, 0.9]  # 3.3 s after 6 runs
-    assert sc_mod._repeated_min(timer(half)) == (0.4, 6)
-    short = [0.01] * 20
-    assert sc_mod._repeated_min(timer(short)) == (0.01, sc_mod.OVERHEAD_MAX_REPEATS)
+
+def test_overhead_pairs_repeat_short_pushes_more_and_stay_odd():
+    # pairs until OVERHEAD_BUDGET_S of CPU on both sides together, at least
+    # OVERHEAD_MIN_PAIRS, at most OVERHEAD_MAX_PAIRS, always odd (counted on timings given
+    # by hand; the side run first alternates)
+    calls = []
+
+    def side(name, value):
+        def run():
+            calls.append(name)
+            return value
+
+        return run
+
+    long = sc_mod._paired_timings(side("push", 10.0), side("raw", 9.0))
+    assert len(long) == sc_mod.OVERHEAD_MIN_PAIRS == 3 and long[0] == (10.0, 9.0)
+    assert calls[:6] == ["push", "raw", "raw", "push", "push", "raw"]  # interleaved, order turns
+    # 0.5 + 0.45 s a pair: 6.0 s after 7 pairs (6.65 s), 7 is odd
+    assert len(sc_mod._paired_timings(_timer([0.5] * 40), _timer([0.45] * 40))) == 7
+    # 0.6 + 0.4 = 1 s a pair: 6 pairs reach 6.0 s but the count is even, so one more
+    assert len(sc_mod._paired_timings(_timer([0.6] * 40), _timer([0.4] * 40))) == 7
+    short = sc_mod._paired_timings(_timer([0.01] * 40), _timer([0.01] * 40))
+    assert len(short) == sc_mod.OVERHEAD_MAX_PAIRS and len(short) % 2 == 1
+
+
+def test_pair_overhead_is_the_median_pair_with_its_spread():
+    # five pairs of (push s, raw s of the push's 100 steps), given by hand: ratios
+    # 1.2, 1.0, 1.5, 1.1, 2.0 -> median 1.2 (the first pair), range 1.0-2.0, quartiles 1.1 / 1.5
+    pairs = [(1.2, 1.0), (0.5, 0.5), (3.0, 2.0), (1.1, 1.0), (2.0, 1.0)]
+    o = sc_mod.pair_overhead(pairs, 100)
+    assert o["overhead"] == pytest.approx(1.2) and o["pairs"] == 5
+    assert o["cpu_s"] == 1.2 and o["raw_step_s"] == pytest.approx(0.01)
+    assert o["overhead"] == pytest.approx(o["cpu_s"] / (100 * o["raw_step_s"]))
+    assert (o["overhead_min"], o["overhead_max"]) == pytest.approx((1.0, 2.0))
+    assert (o["overhead_q1"], o["overhead_q3"]) == pytest.approx((1.1, 1.5))
+    assert o["pair_ratios"] == pytest.approx([1.2, 1.0, 1.5, 1.1, 2.0])
+    # a drift that slows both sides of a pair alike leaves the ratios, and the figure, alone:
+    # the ratio of independent minima would pair the fast push with the fast raw steps
+    drift = [(1.2 * f, 1.0 * f) for f in (1.0, 1.3, 1.6)]
+    assert sc_mod.pair_overhead(drift, 10)["overhead_max"] == pytest.approx(1.2)
+    # an even count takes the lower middle pair
+    assert sc_mod.pair_overhead([(1.0, 1.0), (3.0, 1.0)], 1)["overhead"] == 1.0
+    with pytest.raises(ValueError, match="no timings"):
+        sc_mod.pair_overhead([], 10)
+
+
+def test_overhead_cell_prints_the_spread_and_a_crossing_range():
+    o = sc_mod.pair_overhead([(1.45, 1.0), (1.40, 1.0), (1.60, 1.0)], 100)
+    assert sc_mod._overhead_cell(o) == "1.45× (1.40–1.60, 3 pairs)"
+    assert sc_mod._overhead_cell({"overhead": 1.2}) == "1.20×"  # an older file: no pairs
+    row = {"overhead": o, "overhead_ellipse": sc_mod.pair_overhead([(1.1, 1.0)], 100)}
+    assert sc_mod.overhead_range_crosses(row, 1.5) is True
+    assert sc_mod.overhead_range_crosses(row, 1.7) is False
+    assert sc_mod.overhead_range_crosses({"overhead": {"overhead": 1.4}}, 1.5) is False
