@@ -257,7 +257,8 @@ def pair_overhead(pairs: Sequence[tuple[float, float]], steps: int) -> dict[str,
     count: a real pair; an even one: the lower middle), with that pair's ``cpu_s`` and
     ``raw_step_s`` (s per step), and the spread of the ratios: ``overhead_min``,
     ``overhead_max``, ``overhead_q1`` / ``overhead_q3`` (quartiles, linear interpolation),
-    ``pairs`` (the count), ``pair_ratios`` (in timing order)."""
+    ``pairs`` (the count), ``pair_ratios`` (in timing order); and, for comparison, the
+    ratio of the two sides' minima over the same pairs (``overhead_of_minima``)."""
     if not pairs:
         raise ValueError("pair_overhead: no timings")
     ratios = [p / r for p, r in pairs]
@@ -274,6 +275,7 @@ def pair_overhead(pairs: Sequence[tuple[float, float]], steps: int) -> dict[str,
         "overhead_q3": float(q3),
         "pairs": len(ratios),
         "pair_ratios": ratios,
+        "overhead_of_minima": min(p for p, _ in pairs) / min(r for _, r in pairs),
     }
 
 

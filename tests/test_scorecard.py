@@ -83,7 +83,9 @@ def test_overhead_is_not_below_one_beyond_timing_noise(quick):
     # with almost no glue sits near 1 and single CPU timings of the same push vary by 5-10 %
     # on a shared machine: pymunk's naive recipe (1.08-1.13 as the median of 4 alternated
     # timings, reports/engines/overhead-probes/pymunk-naive-noise.txt) gave 0.89 and 0.96
-    # as the scorecard's minimum of 2. Every recipe and both probes are checked.
+    # as the scorecard's minimum of 2. The figure is now the median of interleaved pair
+    # ratios (a pair's two sides slow down together, reports/engines/overhead-spread/), so
+    # one slow timing of either side cannot pull it under. Every recipe and both probes.
     _, _, doc = quick
     for r in doc["rows"]:
         for key, _, _ in sc_mod.OVERHEAD_PROBES:
@@ -286,6 +288,7 @@ def test_pair_overhead_is_the_median_pair_with_its_spread():
     assert (o["overhead_min"], o["overhead_max"]) == pytest.approx((1.0, 2.0))
     assert (o["overhead_q1"], o["overhead_q3"]) == pytest.approx((1.1, 1.5))
     assert o["pair_ratios"] == pytest.approx([1.2, 1.0, 1.5, 1.1, 2.0])
+    assert o["overhead_of_minima"] == pytest.approx(0.5 / 0.5)  # the fastest push, fastest raw
     # a drift that slows both sides of a pair alike leaves the ratios, and the figure, alone:
     # the ratio of independent minima would pair the fast push with the fast raw steps
     drift = [(1.2 * f, 1.0 * f) for f in (1.0, 1.3, 1.6)]

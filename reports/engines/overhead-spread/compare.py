@@ -71,7 +71,14 @@ def main(argv: list[str]) -> int:
                 row = {"tag": tag, "recipe": spec, "probe": probe, "method": method}
                 row |= {"load_before": load0, "load_after": os.getloadavg()[0]}
                 row["probe_cpu_s"] = time.process_time() - c0
-                keep = ("overhead", "overhead_min", "overhead_max", "overhead_q1", "overhead_q3")
+                keep = (
+                    "overhead",
+                    "overhead_min",
+                    "overhead_max",
+                    "overhead_q1",
+                    "overhead_q3",
+                    "overhead_of_minima",
+                )
                 row |= {k: o[k] for k in (*keep, "pairs", "cpu_s", "raw_step_s", "steps", "runs") if k in o}
                 row["first_cpu_s"] = o.get("first_cpu_s", math.nan)
                 print(json.dumps(row), flush=True)

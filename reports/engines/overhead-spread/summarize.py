@@ -3,7 +3,8 @@
 causes: per file and recipe, the first push and the first raw step over the median of the
 later ones (first-call effect), each side's spread (max/min of the later timings, push CPU
 and raw step separately), the pair ratios' range, the median ratio of push-first and of
-raw-first pairs (order effect), and the garbage collections inside the timed pushes.
+raw-first pairs (order effect), the correlation of the two sides' timings over the pairs,
+and the garbage collections inside the timed pushes.
 compare: per recipe and probe, each method's figure in each process (tag) and how far apart
 the processes are (max - min over the tags), with the loads.
 
@@ -13,10 +14,19 @@ the processes are (max - min over the tags), with the loads.
 from __future__ import annotations
 
 import json
+import math
 import statistics as st
 import sys
 from collections import defaultdict
 from pathlib import Path
+
+
+def _corr(a: list[float], b: list[float]) -> float:
+    """Pearson correlation of log a and log b: do the two sides of a pair slow down together?"""
+    la, lb = [math.log(x) for x in a], [math.log(x) for x in b]
+    ma, mb = st.mean(la), st.mean(lb)
+    cov = sum((x - ma) * (y - mb) for x, y in zip(la, lb, strict=True))
+    return cov / math.sqrt(sum((x - ma) ** 2 for x in la) * sum((y - mb) ** 2 for y in lb))
 
 
 def _causes(rows: list[dict], name: str) -> list[str]:
@@ -24,8 +34,9 @@ def _causes(rows: list[dict], name: str) -> list[str]:
         f"## {name}",
         "",
         "| recipe | probe | gc | pre | first push / median | first raw / median | push max/min | raw max/min "
-        "| pair ratios min-median-max (n) | median push-first / raw-first | gc in pushes (n, s) | load |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| pair ratios min-median-max (n) | median push-first / raw-first | corr(log push, log raw) "
+        "| gc in pushes (n, s) | load |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     by = defaultdict(list)
     for r in rows:
@@ -48,7 +59,7 @@ def _causes(rows: list[dict], name: str) -> list[str]:
             f"| {rec} | {probe} | {gc} | {pre} | {push[0]['cpu_s'] / st.median(p):.2f} "
             f"| {raw[0]['cpu_s'] / st.median(w):.2f} | {max(p) / min(p):.2f} | {max(w) / min(w):.2f} "
             f"| {rv[0]:.2f}-{st.median(rv):.2f}-{rv[-1]:.2f} ({len(rv)}) "
-            f"| {st.median(pf):.2f} / {st.median(rf):.2f} | {gcn}, {gcs:.3f} "
+            f"| {st.median(pf):.2f} / {st.median(rf):.2f} | {_corr(p, w):.2f} | {gcn}, {gcs:.3f} "
             f"| {min(loads):.1f}-{max(loads):.1f} |"
         )
     return out
@@ -58,25 +69,30 @@ def _compare(rows: list[dict]) -> list[str]:
     out = [
         "## old vs new between processes",
         "",
-        "| recipe | probe | old, per process | old: max-min | new (pair range, n), per process | new: max-min | loads |",
-        "|---|---|---|---|---|---|---|",
+        "old: each side's minimum in its own block; new: median of interleaved pair ratios "
+        "(pair range, pairs); minima: the two sides' minima over the same interleaved pairs. "
+        "Each cell lists the processes in tag order; spread: max - min over them.",
+        "",
+        "| recipe | probe | old | old spread | new | new spread | minima | minima spread | loads |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     by = defaultdict(list)
     for r in rows:
         by[(r["recipe"], r["probe"])].append(r)
     for (rec, probe), rs in by.items():
-        old = [r for r in rs if r["method"] == "old"]
+        old = [r["overhead"] for r in rs if r["method"] == "old"]
         new = [r for r in rs if r["method"] == "new"]
-        ov = [r["overhead"] for r in old]
         nv = [r["overhead"] for r in new]
+        mv = [r["overhead_of_minima"] for r in new]
         loads = ", ".join(f"{r['tag']} {r['load_before']:.1f}" for r in new)
         cells = ", ".join(
-            f"{r['overhead']:.2f} ({r['overhead_min']:.2f}-{r['overhead_max']:.2f}, {r['pairs']})" for r in new
+            f"{r['overhead']:.2f} ({r['overhead_min']:.2f}-{r['overhead_max']:.2f}, {r['pairs']})"
+            for r in new
         )
         out.append(
-            f"| {rec} | {probe} | {', '.join(f'{v:.2f}' for v in ov)} | {max(ov) - min(ov):.2f} "
-            f"| {cells} "
-            f"| {max(nv) - min(nv):.2f} | {loads} |"
+            f"| {rec} | {probe} | {', '.join(f'{v:.2f}' for v in old)} | {max(old) - min(old):.2f} "
+            f"| {cells} | {max(nv) - min(nv):.2f} | {', '.join(f'{v:.2f}' for v in mv)} "
+            f"| {max(mv) - min(mv):.2f} | {loads} |"
         )
     return out
 
