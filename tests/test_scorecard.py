@@ -307,3 +307,13 @@ def test_overhead_cell_prints_the_spread_and_a_crossing_range():
     assert sc_mod.overhead_range_crosses(row, 1.5) is True
     assert sc_mod.overhead_range_crosses(row, 1.7) is False
     assert sc_mod.overhead_range_crosses({"overhead": {"overhead": 1.4}}, 1.5) is False
+
+
+def test_the_committed_scorecard_renders_as_committed():
+    # the table code reads older files too (minima of repeated runs, no pairs): the committed
+    # scorecard.json renders to the committed scorecard.md, byte for byte
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "reports" / "scorecard"
+    doc = json.loads((root / "scorecard.json").read_text())
+    assert sc_mod.markdown(doc) == (root / "scorecard.md").read_text()
