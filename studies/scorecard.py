@@ -76,12 +76,15 @@ from pushpose.scenario import Scenario, Sweep, load_scenario
 from pushpose.scenarios import bundled_path, bundled_paths
 
 __all__ = [
+    "OVERHEAD_MAX_PAIRS",
+    "OVERHEAD_MIN_PAIRS",
     "OVERHEAD_PROBES",
     "OVERHEAD_REPEATS",
     "OVERHEAD_TARGET",
     "QUICK",
     "ScoreRecipe",
     "bundled_sweeps",
+    "pair_overhead",
     "recipes_for",
     "run_scorecard",
 ]
@@ -228,12 +231,13 @@ OVERHEAD_REPEATS = OVERHEAD_MIN_PAIRS
 
 
 def _paired_timings(push: Callable[[], float], raw: Callable[[], float]) -> list[tuple[float, float]]:
-    """Interleaved CPU timings of the overhead's two sides: pairs (``push()`` s, ``raw()`` s
-    per step), the push first in even pairs and the raw steps first in odd ones, so that a
-    slow drift of the machine or the process hits both sides of a pair alike and neither
+    """Interleaved CPU timings of the overhead's two sides: pairs (``push()`` s, ``raw()`` s,
+    the raw CPU time of as many steps as the push takes: the caller scales the per-step
+    time), the push first in pairs 0, 2, ... and the raw steps first in pairs 1, 3, ..., so
+    that a slow phase of the machine hits both sides of a pair alike (the two sides' timings
+    are correlated over seconds, ``reports/engines/overhead-spread/README.md``) and neither
     side is always the one run just after the other. At least :data:`OVERHEAD_MIN_PAIRS`,
-    then more until :data:`OVERHEAD_BUDGET_S` of CPU was spent (``steps`` raw steps
-    counting as ``steps x raw``: the caller passes ``raw`` scaled), at most
+    then more until both sides together spent :data:`OVERHEAD_BUDGET_S` of CPU, at most
     :data:`OVERHEAD_MAX_PAIRS`, and always an odd number."""
     pairs: list[tuple[float, float]] = []
     spent = 0.0
