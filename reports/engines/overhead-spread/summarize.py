@@ -94,6 +94,28 @@ def _compare(rows: list[dict]) -> list[str]:
             f"| {cells} | {max(nv) - min(nv):.2f} | {', '.join(f'{v:.2f}' for v in mv)} "
             f"| {max(mv) - min(mv):.2f} | {loads} |"
         )
+    spreads = {"old": [], "new": [], "minima": []}
+    inside = total = 0
+    for rs in by.values():
+        new = [r for r in rs if r["method"] == "new"]
+        for name, vals in (
+            ("old", [r["overhead"] for r in rs if r["method"] == "old"]),
+            ("new", [r["overhead"] for r in new]),
+            ("minima", [r["overhead_of_minima"] for r in new]),
+        ):
+            spreads[name].append(max(vals) - min(vals))
+        for a in new:
+            for b in new:
+                if a is not b:
+                    total += 1
+                    inside += b["overhead_min"] <= a["overhead"] <= b["overhead_max"]
+    out.append("")
+    for name, v in spreads.items():
+        out.append(
+            f"- {name}: spread between processes over the {len(v)} recipe-probes: largest "
+            f"{max(v):.2f}, median {st.median(v):.2f}, mean {st.mean(v):.3f}"
+        )
+    out.append(f"- a process's new figure inside another process's pair range: {inside} of {total}")
     return out
 
 
