@@ -94,6 +94,7 @@ class PushSpace:
         self.n_steps = self.n_out * self.per_out
         self.t_steps = np.arange(self.n_steps + 2) * self.dt
         self.P = self.motion.position(self.t_steps)  # prescribed finger path at step times
+        self.path = self.P.tolist()  # the same as Python floats, (n_steps + 2) x 2
 
         m = float(sc.object.mass)
         self.mass = m
@@ -162,6 +163,7 @@ class PushSpace:
 
         self.k = 0  # the step being taken
         self.geometry: tuple | None = None  # this step's contact, read in the callback
+        self.arbiter = None  # the finger's arbiter the callback found (its impulse read after the step)
         body.velocity_func = self._velocity_callback
 
     def step_space(self, dt: float) -> None:

@@ -25,7 +25,9 @@ CONTACT_GAP_TOL = 1e-6
 
 
 def arbiter_geometry(arbiter, finger_shape, out: list) -> None:
-    """Append (normal into the object, contact point on the object, overlap) for the finger."""
+    """Append ((normal into the object, contact point on the object, overlap), the arbiter)
+    for the finger's arbiter: the arbiter is kept so that the step's impulse is read from it
+    after the solve (:func:`arbiter_impulse`), without a second pass over the arbiters."""
     a, b = arbiter.shapes
     if a is not finger_shape and b is not finger_shape:
         return
@@ -35,16 +37,16 @@ def arbiter_geometry(arbiter, finger_shape, out: list) -> None:
     nx, ny = cps.normal  # from shapes[0] to shapes[1]
     pt = min(cps.points, key=lambda p: p.distance)
     if a is finger_shape:
-        out.append(((nx, ny), (pt.point_b.x, pt.point_b.y), -pt.distance))
+        out.append((((nx, ny), (pt.point_b.x, pt.point_b.y), -pt.distance), arbiter))
     else:
-        out.append(((-nx, -ny), (pt.point_a.x, pt.point_a.y), -pt.distance))
+        out.append((((-nx, -ny), (pt.point_a.x, pt.point_a.y), -pt.distance), arbiter))
 
 
-def arbiter_impulse(arbiter, finger_shape, out: list) -> None:
-    """Append the total impulse of the finger's arbiter in the last step (N s)."""
-    a, b = arbiter.shapes
-    if a is finger_shape or b is finger_shape:
-        out.append(tuple(arbiter.total_impulse))
+def arbiter_impulse(arbiter) -> tuple[float, float]:
+    """The total impulse (N s, world frame) of ``arbiter`` in the step that found it, read
+    after that step's solve (Chipmunk's ``cpArbiterTotalImpulse``)."""
+    v = arbiter.total_impulse
+    return v.x, v.y
 
 
 def feature_name(obj: ObjectShape, s: float) -> str:

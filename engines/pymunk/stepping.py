@@ -41,10 +41,10 @@ class PushRun(PushSpace):
     def _velocity_callback(self, body, gravity, damping, dt) -> None:
         found: list = []
         body.each_arbiter(arbiter_geometry, self.circle, found)
-        geometry = found[0] if found else None
+        geometry, self.arbiter = found[0] if found else (None, None)
         fb = self.fbody
         fx, fy = fb.position
-        tx, ty = self.P[self.k + 1]
+        tx, ty = self.path[self.k + 1]
         # the finger velocity the contact solve sees: the next step's mean velocity, plus
         # a depth correction along the normal that steers the true depth to 0
         vfx, vfy = (tx - fx) / dt, (ty - fy) / dt
@@ -124,26 +124,42 @@ class PushRun(PushSpace):
         mode = mode_last
 
         step_space = self.step_space
-        path = self.P.tolist()  # the prescribed finger path as Python floats, (n_steps + 2) x 2
+        path = self.path  # the prescribed finger path as Python floats, (n_steps + 2) x 2
+        # the bodies' state through Chipmunk's own getters (pymunk.cp, the same numbers as
+        # the Body properties, without their Vec2d per read)
+        cp = self.pymunk.cp
+        b_ptr, f_ptr = body._body, fbody._body
+        get_pos, get_vel = cp.cpBodyGetPosition, cp.cpBodyGetVelocity
+        get_angle, get_omega, set_vel = cp.cpBodyGetAngle, cp.cpBodyGetAngularVelocity, cp.cpBodySetVelocity
+        isfinite, hypot = math.isfinite, math.hypot
+        margin = self.margin
         fx, fy = fbody.position
         for k in range(1, self.n_steps + 1):
             self.k = k
             # the mean velocity over the step: the position update lands on P(t_k); (fx, fy)
             # is the finger's position, read after the last step
             px_, py_ = path[k]
-            fbody.velocity = ((px_ - fx) / dt, (py_ - fy) / dt)
+            set_vel(f_ptr, ((px_ - fx) / dt, (py_ - fy) / dt))
             self.geometry = None
             step_space(dt)  # re-adds the finger's shape first beyond Chipmunk's cached indices
             t = k * dt
 
             # -- state checks -----------------------------------------------------
-            bx, by = body.position
-            vx, vy = body.velocity
-            w = body.angular_velocity
-            ang = body.angle
-            check_state(t, bx, by, vx, vy, w, ang, v_cap, radius)
-            fx, fy = fbody.position
-            track_max = max(track_max, math.hypot(fx - px_, fy - py_))
+            p = get_pos(b_ptr)
+            bx, by = p.x, p.y
+            p = get_vel(b_ptr)
+            vx, vy = p.x, p.y
+            w = get_omega(b_ptr)
+            ang = get_angle(b_ptr)
+            # check_state decides whenever a bound may be broken or a value is not finite
+            # (a NaN fails every comparison here); within them it would pass
+            if not (hypot(vx, vy) <= v_cap and abs(w) * radius <= v_cap and isfinite(bx + by + ang)):
+                check_state(t, bx, by, vx, vy, w, ang, v_cap, radius)
+            p = get_pos(f_ptr)
+            fx, fy = p.x, p.y
+            d = hypot(fx - px_, fy - py_)
+            if d > track_max:
+                track_max = d
             at_rest = vx == 0.0 and vy == 0.0 and w == 0.0
             if at_rest and moving:
                 events.append(Event(t, "at_rest", "the object stopped"))
@@ -155,14 +171,16 @@ class PushRun(PushSpace):
             force = 0.0
             if geometry is not None:
                 (nx, ny), (cx, cy), depth = geometry
-                depth -= self.margin  # true depth: > 0 penetrating, < 0 a gap
-                imp: list = []
-                fbody.each_arbiter(arbiter_impulse, self.circle, imp)
-                jn = abs(imp[0][0] * nx + imp[0][1] * ny) if imp else 0.0
+                depth -= margin  # true depth: > 0 penetrating, < 0 a gap
+                # the impulse of the arbiter the callback found (the finger's one pair)
+                ix, iy = arbiter_impulse(self.arbiter)
+                jn = abs(ix * nx + iy * ny)
                 touching = jn > 0.0 or depth >= -CONTACT_GAP_TOL
                 if touching:
-                    pen_max = max(pen_max, depth)
-                    check_penetration(t, depth, max_pen)
+                    if depth > pen_max:
+                        pen_max = depth
+                        if depth > max_pen:
+                            check_penetration(t, depth, max_pen)
                     force = jn / dt
             if k <= per_out:
                 # row 0: the mean force over the first output interval (a step's impulse

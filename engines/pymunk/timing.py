@@ -24,14 +24,17 @@ def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = No
     run = PushRun(sc, st)
     dt = run.dt
     steps = run.n_steps if steps is None else min(steps, run.n_steps)
-    fb = run.fbody
     step_space = run.step_space
-    path = run.P.tolist()  # Python floats, as the push sets the velocity (same values)
+    path = run.path  # Python floats, as the push sets the velocity (same values)
+    # the finger's drive through Chipmunk's own getter and setter, as the push drives it
+    cp = run.pymunk.cp
+    f_ptr = run.fbody._body
+    get_pos, set_vel = cp.cpBodyGetPosition, cp.cpBodySetVelocity
     start = time.process_time()
     for k in range(1, steps + 1):
         run.k = k
-        fx, fy = fb.position
+        p = get_pos(f_ptr)
         px, py = path[k]
-        fb.velocity = ((px - fx) / dt, (py - fy) / dt)
+        set_vel(f_ptr, ((px - p.x) / dt, (py - p.y) / dt))
         step_space(dt)
     return (time.process_time() - start) / steps
