@@ -7,11 +7,12 @@ import math
 import numpy as np
 
 from pushpose.engines.contact_rows import EllipseLookup
-from pushpose.geometry import ObjectShape, PolygonShape
+from pushpose.geometry import EllipseShape, ObjectShape, PolygonShape
 
 __all__ = [
     "CONTACT_GAP_TOL",
     "VERTEX_TOL_M",
+    "EllipsePoint",
     "arbiter_geometry",
     "arbiter_impulse",
     "feature_name",
@@ -55,12 +56,63 @@ def feature_name(obj: ObjectShape, s: float) -> str:
     return "boundary"
 
 
+class EllipsePoint:
+    """:meth:`~pushpose.geometry.EllipseShape.point` of one arc length ``s`` in Python floats:
+    the shape's Newton iteration on s(t) (``param_of_s``) with the same operations in the
+    same order (``math``'s cos and sin give numpy's float64 bits on the machines measured, as
+    :class:`~pushpose.engines.contact_rows.EllipseLookup` relies on; the hypotenuse and the
+    arc length through numpy's and scipy's own functions, the complete integral computed
+    once), so the same numbers without numpy's per-call cost on 0-d arrays."""
+
+    def __init__(self, shape: EllipseShape):
+        from scipy import special
+
+        self.a, self.b = float(shape.a), float(shape.b)
+        self.perimeter = float(shape.perimeter)
+        self._ellipeinc = special.ellipeinc
+        if self.a >= self.b:
+            self._m = 1.0 - (self.b / self.a) ** 2
+            self._complete = special.ellipe(self._m)
+        else:
+            self._m = 1.0 - (self.a / self.b) ** 2
+            self._complete = None
+
+    def arc_length(self, t: float) -> float:
+        """Arc length (m) from (a, 0) to the parametric angle ``t`` (rad)."""
+        if self._complete is not None:
+            return float(self.a * (self._ellipeinc(t - math.pi / 2, self._m) + self._complete))
+        return float(self.b * self._ellipeinc(t, self._m))
+
+    def point(self, s: float) -> tuple[float, float]:
+        """The boundary point (x, y) m, body frame, at arc length ``s`` (m)."""
+        a, b, perimeter = self.a, self.b, self.perimeter
+        s = s % perimeter
+        t = 2 * math.pi * s / perimeter
+        hypot = np.hypot
+        for _ in range(60):
+            ds = hypot(a * math.sin(t), b * math.cos(t))
+            step = float((self.arc_length(t) - s) / ds)
+            t = t - step
+            if abs(step) < 1e-15:
+                break
+        return a * math.cos(t), b * math.sin(t)
+
+
 def smooth_contact(
-    obj, finger, fx: float, fy: float, bx: float, by: float, ang: float, look: EllipseLookup | None = None
+    obj,
+    finger,
+    fx: float,
+    fy: float,
+    bx: float,
+    by: float,
+    ang: float,
+    look: EllipseLookup | None = None,
+    point: EllipsePoint | None = None,
 ) -> tuple[float, float]:
     """(u deg, s m) of the true ellipse's point nearest the finger centre at these poses;
     ``look``: the ellipse's :class:`~pushpose.engines.contact_rows.EllipseLookup` (the same
-    ``s``, cheaper), else the shape's own ``s_of_point``.
+    ``s``, cheaper), else the shape's own ``s_of_point``; ``point``: its
+    :class:`EllipsePoint` (the same point, cheaper), else the shape's own ``point``.
 
     The engine's polygon has facet normals, which would quantise u by up to half a
     facet's turn; the poses are the engine's, only the readout uses the true shape.
@@ -69,7 +121,7 @@ def smooth_contact(
     rel = (fx - bx, fy - by)
     lx, ly = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]
     s_c = look.s_of_point(lx, ly) if look is not None else float(obj.s_of_point(np.array([lx, ly])))
-    p = obj.point(s_c)
+    p = point.point(s_c) if point is not None else obj.point(s_c)
     wx = bx + c * p[0] - s * p[1]
     wy = by + s * p[0] + c * p[1]
     u = math.degrees(math.atan2(wy - fy, wx - fx) - float(finger.angle))

@@ -22,6 +22,7 @@ from .model import PushSpace
 from .readout import (
     CONTACT_GAP_TOL,
     VERTEX_TOL_M,
+    EllipsePoint,
     arbiter_geometry,
     arbiter_impulse,
     feature_name,
@@ -82,6 +83,7 @@ class PushRun(PushSpace):
         # the read-out's s in Python floats (the same numbers as the shape's numpy methods)
         poly_look = PolygonLookup(obj) if is_poly and len(obj.vertices) <= LOOKUP_MAX_VERTICES else None
         ellipse_look = EllipseLookup(obj) if isinstance(obj, EllipseShape) else None
+        ellipse_point = EllipsePoint(obj) if isinstance(obj, EllipseShape) else None
         verts = [(float(v[0]), float(v[1])) for v in obj.vertices] if is_poly else []
         max_pen = float(self.settings["max_penetration"])
         fangle = float(finger.angle)
@@ -189,11 +191,11 @@ class PushRun(PushSpace):
             if touching:
                 u_raw = math.degrees(math.atan2(cy - fy, cx - fx) - fangle)
                 u_last = u_last + math.remainder(u_raw - u_last, 360.0)
-                c, s = math.cos(ang), math.sin(ang)
-                lx = c * (cx - bx) + s * (cy - by)
-                ly = -s * (cx - bx) + c * (cy - by)
                 mode, vertex = "smooth", -1
-                if is_poly:
+                if is_poly:  # the contact point in the body frame (an ellipse's is read per row)
+                    c, s = math.cos(ang), math.sin(ang)
+                    lx = c * (cx - bx) + s * (cy - by)
+                    ly = -s * (cx - bx) + c * (cy - by)
                     mode = "edge"
                     for j, (qx, qy) in enumerate(verts):
                         if math.hypot(lx - qx, ly - qy) <= VERTEX_TOL_M:
@@ -238,7 +240,7 @@ class PushRun(PushSpace):
                         )
                     else:
                         u_true, s_out[i] = smooth_contact(
-                            self.obj, self.finger, fx, fy, bx, by, ang, ellipse_look
+                            self.obj, self.finger, fx, fy, bx, by, ang, ellipse_look, ellipse_point
                         )
                         u_out[i] = u_last + math.remainder(u_true - u_last, 360.0)
                     mode_out[i] = mode
