@@ -112,6 +112,30 @@ def _unit(a: float, b: float, p: np.ndarray) -> np.ndarray:
     return g / np.linalg.norm(g)
 
 
+def test_compiled_search_is_its_python_form_bit_for_bit():
+    """The contact search runs compiled (numba); its plain-Python form (``py_func``, Python
+    floats and ``math``, as the backend computed it before) gives the same bits, so compiling
+    changed no push. Also the disc shortcut the backend calls is :func:`contact_angle`."""
+    from pushpose.engines.drake import tangent as tg
+
+    rng = np.random.default_rng(3)
+    for a, b, r in ((A, B, 0.01), (0.05, 0.03, 0.005), (0.03, 0.05, 0.004)):
+        cs, sn, h = tg._grid_support(a, b)
+        disc = tg.DiscContactAngle(a, b, r)
+        for _ in range(300):
+            ang, d = rng.uniform(0.0, 2 * math.pi), rng.uniform(-2e-4, 3e-3)
+            cx, cy = (a + r + d) * math.cos(ang), (b + r + d) * math.sin(ang)
+            args = (a, b, cx, cy, r, 0.0, 0.0, 0.0, cs, sn, h, tg._NO_FINGER, 2.0)
+            assert tg._contact_angle_kernel(*args) == tg._contact_angle_kernel.py_func(*args)
+            assert disc(cx, cy) == tg.contact_angle(a, b, (cx, cy), radius=r)[0]
+    cs, sn, h = tg._grid_support(A, B)
+    for _ in range(300):
+        psi, ang = rng.uniform(0.0, 2 * math.pi, 2)
+        fh = tg._support_h(FA, FB, tg._GRID_ANGLES - psi)
+        args = (A, B, 0.09 * math.cos(ang), 0.06 * math.sin(ang), 0.0, FA, FB, psi, cs, sn, h, fh, 2.0)
+        assert tg._contact_angle_kernel(*args) == tg._contact_angle_kernel.py_func(*args)
+
+
 def test_exactly_one_of_the_two_finger_arguments():
     with pytest.raises(ValueError, match="exactly one"):
         ellipse_contact(A, B, np.zeros(2))

@@ -37,7 +37,7 @@ from pushpose.engines.common import EngineSimulator, speed_limit
 from pushpose.engines.contact_rows import ContactRows
 from pushpose.engines.drake.model import TANGENT_LENGTH, DrakeModel, cached_model
 from pushpose.engines.drake.settings import BODY_Z, SETTINGS, WALL_HALF, WALL_THICKNESS
-from pushpose.engines.drake.tangent import ellipse_contact
+from pushpose.engines.drake.tangent import DiscContactAngle, ellipse_contact, support_point
 from pushpose.engines.drake.walls import nearest_wall, on_edge
 from pushpose.errors import BackendError
 from pushpose.geometry import ObjectShape, initial_pose, make_finger, make_object
@@ -131,6 +131,10 @@ class _Stepper:
         self.sg_ctx = None
         if tw is not None and tw.outline is not None:
             self.sg_ctx = tw.scene_graph.GetMyMutableContextFromRoot(self.ctx)
+        #: a disc finger on an ellipse: the contact normal's search, its grid built once
+        self.disc_angle: DiscContactAngle | None = None
+        if tw is not None and tw.outline is None and tw.finger_radius is not None:
+            self.disc_angle = DiscContactAngle(tw.a, tw.b, tw.finger_radius)
 
     def place_tangent(self, x: Array | None = None) -> None:
         """``walls = "tangent"``: put the wall box on the ellipse's tangent plane at the contact
@@ -164,23 +168,28 @@ class _Stepper:
             self._placed_for = key
             return
         centre = (co * dx + so * dy, -so * dx + co * dy)  # finger centre, object frame
-        fr = ellipse_contact(
-            tw.a,
-            tw.b,
-            centre,
-            radius=tw.finger_radius,
-            finger_axes=tw.finger_axes,
-            finger_angle=tw.finger_angle + fth - oth,
-        )
-        n0, n1 = float(fr.normal[0]), float(fr.normal[1])
+        if self.disc_angle is not None:  # a disc: the normal's angle alone, compiled
+            phi = self.disc_angle(centre[0], centre[1])
+            n0, n1 = math.cos(phi), math.sin(phi)
+            pox, poy = support_point(tw.a, tw.b, phi)
+        else:
+            fr = ellipse_contact(
+                tw.a,
+                tw.b,
+                centre,
+                radius=tw.finger_radius,
+                finger_axes=tw.finger_axes,
+                finger_angle=tw.finger_angle + fth - oth,
+            )
+            n0, n1 = float(fr.normal[0]), float(fr.normal[1])
+            pox, poy = float(fr.point_object[0]), float(fr.point_object[1])
         self.tangent_phi = math.atan2(n1, n0)
         # the box's local y points inward (-n), x along the tangent, outer face through the
         # point (element by element what numpy's point - (thickness / 2) n computes)
         half = 0.5 * WALL_THICKNESS
-        po = fr.point_object
-        X_BW = RigidTransform(
+        X_BW = RigidTransform(  # the translation as an array: pybind converts a list slower
             RotationMatrix.MakeZRotation(self.tangent_phi + 0.5 * math.pi),
-            [float(po[0]) - half * n0, float(po[1]) - half * n1, 0.0],
+            np.array([pox - half * n0, poy - half * n1, 0.0]),
         )
         tw.wall_frame.SetPoseInParentFrame(self.pctx, X_BW)
         if tw.finger_radius is None:  # the sphere's centre, object -> world -> finger frame
@@ -188,7 +197,7 @@ class _Stepper:
             q = (float(pf[0]) + r * n0, float(pf[1]) + r * n1)
             wx, wy = ox + co * q[0] - so * q[1] - fx, oy + so * q[0] + co * q[1] - fy
             cf, sf = math.cos(fth), math.sin(fth)
-            X_FG = RigidTransform([cf * wx + sf * wy, -sf * wx + cf * wy, 0.0])
+            X_FG = RigidTransform(np.array([cf * wx + sf * wy, -sf * wx + cf * wy, 0.0]))
             tw.finger_frame.SetPoseInParentFrame(self.pctx, X_FG)
         self._placed_for = key
 
@@ -267,8 +276,10 @@ class _Stepper:
     def step(self, t_next: float) -> None:
         self.apply(self.evaluate(), t_next)
 
-    def contact_results(self) -> Any:
-        self.place_tangent()  # a no-op after evaluate(): the same state, the same plane
+    def contact_results(self, x: Array | None = None) -> Any:
+        """Drake's contact results of the step being evaluated; ``x``: the context's state
+        [q; v] when the caller has it (see :meth:`place_tangent`)."""
+        self.place_tangent(x)  # a no-op after evaluate(): the same state, the same plane
         return self.plant.get_contact_results_output_port().Eval(self.pctx)
 
 
@@ -458,10 +469,11 @@ class _PushRun(ContactRows):
         if pm.tangent is not None and pm.tangent.wall_body is not None:
             self.obj_bodies.add(pm.tangent.wall_body.index())
 
-    def finger_contact(self) -> tuple[int, Array, float, float, float]:
+    def finger_contact(self, x: Array | None = None) -> tuple[int, Array, float, float, float]:
         """The finger-wall point contacts of the step being evaluated: (count, mean contact
-        point (3,) m, normal force N and tangential force N on the object, max depth m)."""
-        res = self.st.contact_results()
+        point (3,) m, normal force N and tangential force N on the object, max depth m);
+        ``x``: the context's state when the caller has it."""
+        res = self.st.contact_results(x)
         walls, fid = self.pm.wall_ids, self.pm.finger_id
         count, point, normal, tangential, depth = 0, np.zeros(3), 0.0, 0.0, 0.0
         points, loads = [], []
@@ -545,18 +557,22 @@ class _PushRun(ContactRows):
             # state a step reaches is only read (never evaluated) before the next step's
             # velocity goes in, so it is set in the context at the end of the row
             xn = st.qv()
-            for k, (tx, ty) in enumerate(targets.tolist()):  # the same values as Python floats
+            t_next = (ts + h).tolist()  # the same values as Python floats
+            set_qv, evaluate, set_time = st.set_qv, st.evaluate, st.ctx.SetTime
+            for k, (tx, ty) in enumerate(targets.tolist()):
                 xn[fv] = (tx - xn[fq]) / h
                 xn[fv + 1] = (ty - xn[fq + 1]) / h
                 xn[fv + 2] = 0.0
-                st.set_qv(xn)
-                values = st.evaluate(xn)
+                set_qv(xn)
+                values = evaluate(xn)
                 if k == 0:
-                    self.record(i, t_a, max_pen)
+                    self.record(i, t_a, max_pen, xn)
                 xn = values.get_vector(0).CopyToVector()
-                st.ctx.SetTime(float(ts[k] + h))
+                set_time(t_next[k])
                 steps += 1
-                track_max = max(track_max, math.hypot(xn[fq] - tx, xn[fq + 1] - ty))
+                d = math.hypot(xn[fq] - tx, xn[fq + 1] - ty)
+                if d > track_max:
+                    track_max = d
             st.set_qv(xn)
             if not np.all(np.isfinite(xn)):
                 raise BackendError(
@@ -590,16 +606,17 @@ class _PushRun(ContactRows):
             },
         )
 
-    def record(self, i: int, t: float, max_pen: float) -> None:
-        """Fill output row ``i`` (time ``t``) from the current state and the evaluated step."""
+    def record(self, i: int, t: float, max_pen: float, x: Array | None = None) -> None:
+        """Fill output row ``i`` (time ``t``) from the current state and the evaluated step;
+        ``x``: that state [q; v] when the caller has it (read from the context otherwise)."""
         pm, sc, r = self.pm, self.scenario, self.rows
-        xv = self.st.qv()
+        xv = self.st.qv() if x is None else x
         fq = pm.finger_q
         fpos = np.array([xv[fq], xv[fq + 1]])
         x, y, th = get_pose(pm, xv)
         r["finger"][i] = fpos
         r["pose"][i] = (x, y, math.degrees(th))
-        cnt, pos, force, tangential, depth = self.finger_contact()
+        cnt, pos, force, tangential, depth = self.finger_contact(xv)
         if depth > self.pen_max:
             self.pen_max = depth
             if depth > max_pen:

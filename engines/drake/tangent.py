@@ -1,4 +1,4 @@
-"""The exact contact frame of a finger on an ellipse (numpy only, no Drake).
+"""The exact contact frame of a finger on an ellipse (numpy and numba, no Drake).
 
 Drake has no closed-form penetration query between an ellipse (``Ellipsoid`` or a convex mesh)
 and the finger: it hands those pairs to FCL's portal refinement, whose normal is measured off
@@ -28,9 +28,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["ContactFrame", "ellipse_contact", "ellipse_support"]
+__all__ = [
+    "ContactFrame",
+    "DiscContactAngle",
+    "contact_angle",
+    "ellipse_contact",
+    "ellipse_support",
+    "support_point",
+]
 
 Array = NDArray[np.float64]
 
@@ -69,18 +77,98 @@ def ellipse_support(a: float, b: float, phi: Array | float) -> tuple[Array, Arra
     return h, h1, h2
 
 
-def _support_scalar(a: float, b: float, phi: float) -> tuple[float, float, float]:
-    """:func:`ellipse_support` at one angle, in ``math`` (the same operations in the same
-    order: ``math``'s cos, sin and sqrt return numpy's float64 bits on the machines measured,
-    ``reports/engines/overhead-probes``), without numpy's per-call cost."""
+@njit(cache=True)
+def _support_kernel(a: float, b: float, phi: float, two: float) -> tuple[float, float, float]:
+    """:func:`ellipse_support` at one angle in scalar floats, compiled. ``two`` is 2.0, given
+    at run time: Python's ``x ** 2`` of a float is C's ``pow(|x|, 2.0)``, which differs from
+    ``x * x`` in the last bit for about 1 in 1000 arguments, and a constant exponent would let
+    the compiler turn ``pow`` into that product."""
     c, s = math.cos(phi), math.sin(phi)
-    g = (a * c) ** 2 + (b * s) ** 2
+    g = math.pow(abs(a * c), two) + math.pow(abs(b * s), two)
     h = math.sqrt(g)
     g1 = (b * b - a * a) * math.sin(2 * phi)
     g2 = 2 * (b * b - a * a) * math.cos(2 * phi)
     h1 = g1 / (2 * h)
     h2 = (0.5 * g2 - h1 * h1) / h
     return h, h1, h2
+
+
+def _support_scalar(a: float, b: float, phi: float) -> tuple[float, float, float]:
+    """:func:`ellipse_support` at one angle, in ``math`` (the same operations in the same
+    order: ``math``'s cos, sin and sqrt return numpy's float64 bits on the machines measured,
+    ``reports/engines/overhead-probes``), without numpy's per-call cost: the plain-Python
+    form of :func:`_support_kernel`."""
+    return _support_kernel.py_func(a, b, phi, 2.0)
+
+
+@njit(cache=True)
+def _f_derivs(
+    a: float,
+    b: float,
+    cx: float,
+    cy: float,
+    radius: float,
+    fa: float,
+    fb: float,
+    fangle: float,
+    phi: float,
+    two: float,
+) -> tuple[float, float, float]:
+    """The signed-distance function f(phi) of :func:`ellipse_contact` and its first two
+    derivatives (m, m/rad, m/rad^2): a disc finger of ``radius`` when ``fa`` is 0, else an
+    ellipse finger (``fa``, ``fb``, turned by ``fangle`` relative to the object)."""
+    h, h1, h2 = _support_kernel(a, b, phi, two)
+    cs, sn = math.cos(phi), math.sin(phi)
+    f = cx * cs + cy * sn - h
+    f1 = -cx * sn + cy * cs - h1
+    f2 = -cx * cs - cy * sn - h2
+    if fa != 0.0:  # h_B(-n) = h_B(n): an ellipse is centrally symmetric
+        k, k1, k2 = _support_kernel(fa, fb, phi - fangle, two)
+        f, f1, f2 = f - k, f1 - k1, f2 - k2
+    else:  # a disc's support function is its radius in every direction
+        f = f - radius
+    return f, f1, f2
+
+
+@njit(cache=True)
+def _contact_angle_kernel(
+    a: float,
+    b: float,
+    cx: float,
+    cy: float,
+    radius: float,
+    fa: float,
+    fb: float,
+    fangle: float,
+    cs: Array,
+    sn: Array,
+    h: Array,
+    finger_h: Array,
+    two: float,
+) -> tuple[float, float]:
+    """(phi rad, f m) of :func:`ellipse_contact`: the grid's best direction (``cs``, ``sn``,
+    ``h`` (GRID,): the object's terms; ``finger_h`` (GRID,): an ellipse finger's support
+    function there, unused for a disc), then Newton's method on f'(phi) = 0. The same
+    operations in the same order as numpy on the grid and Python floats in the iteration."""
+    best, k_best = -math.inf, 0
+    for j in range(cs.shape[0]):
+        v = cx * cs[j] + cy * sn[j] - h[j]
+        v = v - radius if fa == 0.0 else v - finger_h[j]
+        if v != v:  # numpy's argmax: the first NaN
+            k_best = j
+            break
+        if v > best:
+            best, k_best = v, j
+    phi = 2 * math.pi * k_best / cs.shape[0]
+    for _ in range(NEWTON_STEPS):
+        _, f1, f2 = _f_derivs(a, b, cx, cy, radius, fa, fb, fangle, phi, two)
+        if f2 >= 0:  # not concave here (never seen near a maximum): keep the angle
+            break
+        step = f1 / f2
+        phi -= step
+        if abs(step) < 1e-14:
+            break
+    return phi, _f_derivs(a, b, cx, cy, radius, fa, fb, fangle, phi, two)[0]
 
 
 #: The grid's directions, rad, (GRID,) (read-only).
@@ -104,11 +192,66 @@ def _grid_support(a: float, b: float) -> tuple[Array, Array, Array]:
     return out
 
 
-def _support_point(a: float, b: float, phi: float) -> Array:
-    """The ellipse's boundary point (2,) m whose outward normal is at angle ``phi``."""
+#: The ellipse finger's grid support function when the finger is a disc (unused).
+_NO_FINGER = np.zeros(GRID)
+_NO_FINGER.flags.writeable = False
+
+
+def support_point(a: float, b: float, phi: float) -> tuple[float, float]:
+    """The ellipse's boundary point (x, y) m whose outward normal is at angle ``phi``."""
     c, s = math.cos(phi), math.sin(phi)
     h = math.hypot(a * c, b * s)
-    return np.array([a * a * c / h, b * b * s / h])
+    return a * a * c / h, b * b * s / h
+
+
+def _support_point(a: float, b: float, phi: float) -> Array:
+    """:func:`support_point` as an array (2,) m."""
+    return np.array(support_point(a, b, phi))
+
+
+def contact_angle(
+    a: float,
+    b: float,
+    centre: Array | tuple[float, float],
+    *,
+    radius: float | None = None,
+    finger_axes: tuple[float, float] | None = None,
+    finger_angle: float = 0.0,
+) -> tuple[float, float]:
+    """(phi rad, signed distance m) of :func:`ellipse_contact` (the same arguments): the
+    contact normal's angle in the object frame and the distance, without building the frame."""
+    if (radius is None) == (finger_axes is None):
+        raise ValueError("give exactly one of radius and finger_axes")
+    cx, cy = float(centre[0]), float(centre[1])
+    cs, sn, h = _grid_support(float(a), float(b))
+    if finger_axes is not None:
+        fa, fb = float(finger_axes[0]), float(finger_axes[1])
+        finger_h = _support_h(fa, fb, _GRID_ANGLES - finger_angle)
+        r = 0.0
+    else:
+        fa = fb = 0.0
+        finger_h = _NO_FINGER
+        r = float(radius)
+    return _contact_angle_kernel(
+        float(a), float(b), cx, cy, r, fa, fb, float(finger_angle), cs, sn, h, finger_h, 2.0
+    )
+
+
+class DiscContactAngle:
+    """The contact normal's angle of :func:`ellipse_contact` for a disc finger of ``radius``
+    (m) on the ellipse (``a``, ``b``, m), one finger centre at a time: the model's grid
+    built once, then the compiled search (the same numbers as :func:`contact_angle`)."""
+
+    def __init__(self, a: float, b: float, radius: float):
+        self.a, self.b, self.radius = float(a), float(b), float(radius)
+        self.grid = _grid_support(self.a, self.b)
+
+    def __call__(self, cx: float, cy: float) -> float:
+        """phi (rad, object frame) of the finger centred at (cx, cy) (m, object frame)."""
+        cs, sn, h = self.grid
+        return _contact_angle_kernel(
+            self.a, self.b, cx, cy, self.radius, 0.0, 0.0, 0.0, cs, sn, h, _NO_FINGER, 2.0
+        )[0]
 
 
 def ellipse_contact(
@@ -124,40 +267,8 @@ def ellipse_contact(
     ((2,) m, object frame): a disc of ``radius`` or an ellipse of ``finger_axes`` turned by
     ``finger_angle`` (rad, relative to the object). The best of ``GRID`` directions starts
     Newton's method on f'(phi) = 0."""
-    if (radius is None) == (finger_axes is None):
-        raise ValueError("give exactly one of radius and finger_axes")
+    phi, f = contact_angle(a, b, centre, radius=radius, finger_axes=finger_axes, finger_angle=finger_angle)
     cx, cy = float(centre[0]), float(centre[1])
-
-    def f_derivs(phi: float) -> tuple[float, float, float]:
-        h, h1, h2 = _support_scalar(a, b, phi)
-        cs, sn = math.cos(phi), math.sin(phi)
-        f = cx * cs + cy * sn - h
-        f1 = -cx * sn + cy * cs - h1
-        f2 = -cx * cs - cy * sn - h2
-        if finger_axes is not None:  # h_B(-n) = h_B(n): an ellipse is centrally symmetric
-            k, k1, k2 = _support_scalar(finger_axes[0], finger_axes[1], phi - finger_angle)
-            f, f1, f2 = f - k, f1 - k1, f2 - k2
-        else:  # a disc's support function is its radius in every direction
-            f = f - radius
-        return f, f1, f2
-
-    # the grid: f on GRID directions (numpy; the object's terms are the model's constants)
-    cs, sn, h = _grid_support(float(a), float(b))
-    f_grid = cx * cs + cy * sn - h
-    if finger_axes is not None:
-        f_grid = f_grid - _support_h(finger_axes[0], finger_axes[1], _GRID_ANGLES - finger_angle)
-    else:
-        f_grid = f_grid - radius
-    phi = 2 * math.pi * int(np.argmax(f_grid)) / GRID
-    for _ in range(NEWTON_STEPS):
-        _, f1, f2 = f_derivs(phi)
-        if f2 >= 0:  # not concave here (never seen near a maximum): keep the angle
-            break
-        step = f1 / f2
-        phi -= step
-        if abs(step) < 1e-14:
-            break
-    f = f_derivs(phi)[0]
     n = np.array([math.cos(phi), math.sin(phi)])
     p_a = _support_point(a, b, phi)
     if radius is not None:
