@@ -22,6 +22,7 @@ from .model import PushSpace
 from .readout import (
     CONTACT_GAP_TOL,
     VERTEX_TOL_M,
+    EllipsePoint,
     arbiter_geometry,
     arbiter_impulse,
     feature_name,
@@ -41,10 +42,10 @@ class PushRun(PushSpace):
     def _velocity_callback(self, body, gravity, damping, dt) -> None:
         found: list = []
         body.each_arbiter(arbiter_geometry, self.circle, found)
-        geometry = found[0] if found else None
+        geometry, self.arbiter = found[0] if found else (None, None)
         fb = self.fbody
         fx, fy = fb.position
-        tx, ty = self.P[self.k + 1]
+        tx, ty = self.path[self.k + 1]
         # the finger velocity the contact solve sees: the next step's mean velocity, plus
         # a depth correction along the normal that steers the true depth to 0
         vfx, vfy = (tx - fx) / dt, (ty - fy) / dt
@@ -82,6 +83,7 @@ class PushRun(PushSpace):
         # the read-out's s in Python floats (the same numbers as the shape's numpy methods)
         poly_look = PolygonLookup(obj) if is_poly and len(obj.vertices) <= LOOKUP_MAX_VERTICES else None
         ellipse_look = EllipseLookup(obj) if isinstance(obj, EllipseShape) else None
+        ellipse_point = EllipsePoint(obj) if isinstance(obj, EllipseShape) else None
         verts = [(float(v[0]), float(v[1])) for v in obj.vertices] if is_poly else []
         max_pen = float(self.settings["max_penetration"])
         fangle = float(finger.angle)
@@ -124,26 +126,42 @@ class PushRun(PushSpace):
         mode = mode_last
 
         step_space = self.step_space
-        path = self.P.tolist()  # the prescribed finger path as Python floats, (n_steps + 2) x 2
+        path = self.path  # the prescribed finger path as Python floats, (n_steps + 2) x 2
+        # the bodies' state through Chipmunk's own getters (pymunk.cp, the same numbers as
+        # the Body properties, without their Vec2d per read)
+        cp = self.pymunk.cp
+        b_ptr, f_ptr = body._body, fbody._body
+        get_pos, get_vel = cp.cpBodyGetPosition, cp.cpBodyGetVelocity
+        get_angle, get_omega, set_vel = cp.cpBodyGetAngle, cp.cpBodyGetAngularVelocity, cp.cpBodySetVelocity
+        isfinite, hypot = math.isfinite, math.hypot
+        margin = self.margin
         fx, fy = fbody.position
         for k in range(1, self.n_steps + 1):
             self.k = k
             # the mean velocity over the step: the position update lands on P(t_k); (fx, fy)
             # is the finger's position, read after the last step
             px_, py_ = path[k]
-            fbody.velocity = ((px_ - fx) / dt, (py_ - fy) / dt)
+            set_vel(f_ptr, ((px_ - fx) / dt, (py_ - fy) / dt))
             self.geometry = None
             step_space(dt)  # re-adds the finger's shape first beyond Chipmunk's cached indices
             t = k * dt
 
             # -- state checks -----------------------------------------------------
-            bx, by = body.position
-            vx, vy = body.velocity
-            w = body.angular_velocity
-            ang = body.angle
-            check_state(t, bx, by, vx, vy, w, ang, v_cap, radius)
-            fx, fy = fbody.position
-            track_max = max(track_max, math.hypot(fx - px_, fy - py_))
+            p = get_pos(b_ptr)
+            bx, by = p.x, p.y
+            p = get_vel(b_ptr)
+            vx, vy = p.x, p.y
+            w = get_omega(b_ptr)
+            ang = get_angle(b_ptr)
+            # check_state decides whenever a bound may be broken or a value is not finite
+            # (a NaN fails every comparison here); within them it would pass
+            if not (hypot(vx, vy) <= v_cap and abs(w) * radius <= v_cap and isfinite(bx + by + ang)):
+                check_state(t, bx, by, vx, vy, w, ang, v_cap, radius)
+            p = get_pos(f_ptr)
+            fx, fy = p.x, p.y
+            d = hypot(fx - px_, fy - py_)
+            if d > track_max:
+                track_max = d
             at_rest = vx == 0.0 and vy == 0.0 and w == 0.0
             if at_rest and moving:
                 events.append(Event(t, "at_rest", "the object stopped"))
@@ -155,14 +173,16 @@ class PushRun(PushSpace):
             force = 0.0
             if geometry is not None:
                 (nx, ny), (cx, cy), depth = geometry
-                depth -= self.margin  # true depth: > 0 penetrating, < 0 a gap
-                imp: list = []
-                fbody.each_arbiter(arbiter_impulse, self.circle, imp)
-                jn = abs(imp[0][0] * nx + imp[0][1] * ny) if imp else 0.0
+                depth -= margin  # true depth: > 0 penetrating, < 0 a gap
+                # the impulse of the arbiter the callback found (the finger's one pair)
+                ix, iy = arbiter_impulse(self.arbiter)
+                jn = abs(ix * nx + iy * ny)
                 touching = jn > 0.0 or depth >= -CONTACT_GAP_TOL
                 if touching:
-                    pen_max = max(pen_max, depth)
-                    check_penetration(t, depth, max_pen)
+                    if depth > pen_max:
+                        pen_max = depth
+                        if depth > max_pen:
+                            check_penetration(t, depth, max_pen)
                     force = jn / dt
             if k <= per_out:
                 # row 0: the mean force over the first output interval (a step's impulse
@@ -171,11 +191,11 @@ class PushRun(PushSpace):
             if touching:
                 u_raw = math.degrees(math.atan2(cy - fy, cx - fx) - fangle)
                 u_last = u_last + math.remainder(u_raw - u_last, 360.0)
-                c, s = math.cos(ang), math.sin(ang)
-                lx = c * (cx - bx) + s * (cy - by)
-                ly = -s * (cx - bx) + c * (cy - by)
                 mode, vertex = "smooth", -1
-                if is_poly:
+                if is_poly:  # the contact point in the body frame (an ellipse's is read per row)
+                    c, s = math.cos(ang), math.sin(ang)
+                    lx = c * (cx - bx) + s * (cy - by)
+                    ly = -s * (cx - bx) + c * (cy - by)
                     mode = "edge"
                     for j, (qx, qy) in enumerate(verts):
                         if math.hypot(lx - qx, ly - qy) <= VERTEX_TOL_M:
@@ -220,7 +240,7 @@ class PushRun(PushSpace):
                         )
                     else:
                         u_true, s_out[i] = smooth_contact(
-                            self.obj, self.finger, fx, fy, bx, by, ang, ellipse_look
+                            self.obj, self.finger, fx, fy, bx, by, ang, ellipse_look, ellipse_point
                         )
                         u_out[i] = u_last + math.remainder(u_true - u_last, 360.0)
                     mode_out[i] = mode
