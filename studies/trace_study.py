@@ -84,6 +84,7 @@ __all__ = [
     "is_right",
     "lr_interval_contains",
     "merge_sweeps",
+    "noise_source",
     "noisy",
     "run_trace_study",
     "with_duration",
@@ -245,6 +246,12 @@ def engine_trace(sample: Scenario, backend: str, cache: Path) -> Trace:
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(path, buf.getvalue())
     return tr
+
+
+def noise_source(backend: str) -> str:
+    """The name that seeds ``backend``'s noise draws: the engine's for ``ENGINE@RECIPE``
+    (so that an engine's recipes are a paired comparison on the same noise), else ``backend``."""
+    return backend.partition("@")[0]
 
 
 def noisy(u: np.ndarray, sigma: float, *parts: Any) -> np.ndarray:
@@ -461,7 +468,7 @@ def evaluate(
             row[f"{m}_outcome"], row[f"{m}_true_found"] = "no_data", False
         return row
     # an engine's recipes (ENGINE@RECIPE) get the engine's noise draws: a paired comparison
-    engine = backend.partition("@")[0]
+    engine = noise_source(backend)
     u = noisy(tr.u, sigma, seed, sc.name, f"{s0:.9f}", engine, rep, f"{sc.duration:g}")
     sig_used = max(sigma, SIGMA_FLOOR_DEG)
     t0 = time.perf_counter()
@@ -1226,7 +1233,8 @@ def run_mu_study(
                 # the support study's seeds are kept as they were
                 parts = ("mu",) if name == "mu" else ("mu", name)
                 if backend != "analytic":
-                    parts = (*parts, backend)
+                    # an engine's recipes get the engine's draws, as in the sweeps
+                    parts = (*parts, noise_source(backend))
                 u = noisy(tr.u, sigma, seed, *parts, f"{s0:.9f}", f"{mu:.9f}", rep)
                 q0 = time.perf_counter()
                 res = sense_trace_joint(
@@ -1485,6 +1493,37 @@ def _span(v: pd.Series, scale: float = 1.0) -> str:
     return f"{scale * v.min():.2f} to {scale * v.max():.2f}" if len(v) else ""
 
 
+def mismatch_tail(
+    df: pd.DataFrame, backends: Sequence[str], threshold_deg: float = SIGMA_FLOOR_DEG
+) -> pd.DataFrame:
+    """Per backend of ``backends`` found in ``df`` (sweeps.csv rows), on the Figure 5
+    triangle: over its noise-free traces (sigma = 0, one per start) the engine-minus-analytic
+    RMS ``model_rms_deg`` (deg): ``starts``, how many are ``above`` ``threshold_deg``, its
+    ``median``, ``p90`` and ``largest``; and the ``wrong`` unique trace answers over every
+    sigma with how many come from those starts (``wrong_from_above``). One row per backend."""
+    rows = []
+    for backend in backends:
+        m = df[(df["backend"] == backend) & (df["scenario"] == "figure5-triangle")]
+        if not len(m):
+            continue
+        rms = m[m["sigma_deg"] == 0.0].set_index("s0")["model_rms_deg"]
+        above = set(rms.index[rms > threshold_deg])
+        wrong = m[m["trace_outcome"] == "wrong"]
+        rows.append(
+            {
+                "backend": backend,
+                "starts": len(rms),
+                "above": len(above),
+                "median": float(rms.median()),
+                "p90": float(rms.quantile(0.9)),
+                "largest": float(rms.max()),
+                "wrong": len(wrong),
+                "wrong_from_above": int(wrong["s0"].isin(above).sum()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def mismatch_report(
     out_dir: str | Path = "reports/trace", backends: Sequence[str] = ("mujoco", "mujoco@best")
 ) -> pd.DataFrame:
@@ -1495,7 +1534,8 @@ def mismatch_report(
     engine trace (at sigma = 0 the error is the model mismatch's bias alone), the
     engine-minus-analytic RMS (``model_rms_deg``) over the assumed noise
     max(sigma, SIGMA_FLOOR_DEG), and that mismatch as chi2 (readings x RMS^2 / sigma^2);
-    per backend and sigma also every trace's wrong count and the median mismatch RMS.
+    per backend and sigma also every trace's wrong count and the median mismatch RMS, and
+    per backend the noise-free mismatch's tail (:func:`mismatch_tail`).
     Writes mismatch.csv and mismatch.md."""
     commit = _commit()  # before any results file is written
     out = Path(out_dir)
@@ -1509,8 +1549,8 @@ def mismatch_report(
         "Figure 5 triangle. `bias` is the same sample's "
         "s0 error on the noise-free engine trace (sigma = 0: model mismatch alone); `mismatch` is the "
         "engine-minus-analytic RMS over the trace at the true start, over the assumed noise "
-        f"max(sigma, {SIGMA_FLOOR_DEG} deg). `mujoco@best` is MuJoCo at its best recipe with the same "
-        "noise draws as `mujoco`.",
+        f"max(sigma, {SIGMA_FLOOR_DEG} deg). `ENGINE@best` is the engine at its best recipe with the same "
+        "noise draws as `ENGINE`.",
         "",
         "| backend | sigma_deg | traces | wrong | wrong_all | median mismatch RMS (deg, all traces) "
         "| same edge "
@@ -1563,6 +1603,22 @@ def mismatch_report(
                 f"| {right['mismatch_chi2'].median():.2f} |"
             )
     w = pd.concat(wrongs) if wrongs else pd.DataFrame(columns=cols)
+    tail = mismatch_tail(df, backends)
+    lines += [
+        "",
+        f"The engine's error per start (noise-free Figure 5 triangle traces, `model_rms_deg` at sigma = 0) "
+        f"and the wrong trace answers (every sigma) from the starts above {SIGMA_FLOOR_DEG} deg RMS, the "
+        "noise the sensing assumes at sigma = 0:",
+        "",
+        f"| backend | starts | above {SIGMA_FLOOR_DEG} deg | median (deg) | 90th percentile (deg) "
+        f"| largest (deg) | wrong answers | from those starts |",
+        "|---|---|---|---|---|---|---|---|",
+        *(
+            f"| {r.backend} | {r.starts} | {r.above} | {r.median:.3f} | {r.p90:.3f} | {r.largest:.3f} "
+            f"| {r.wrong} | {r.wrong_from_above} |"
+            for r in tail.itertuples()
+        ),
+    ]
     atomic_write_text(out / "mismatch.csv", w[cols].to_csv(index=False, float_format="%.6g"))
     atomic_write_text(out / "mismatch.md", "\n".join(lines) + "\n")
     return w

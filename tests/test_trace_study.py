@@ -181,3 +181,73 @@ def test_calibration_is_reported_per_data_source(tmp_path):
     assert new["calibration"] == {"unique_answers": 5, "inside_2_std": pytest.approx(3 / 5)}
     text = (out / "summary.md").read_text()
     assert "analytic 66.7 % of 3; eng 50.0 % of 2; all sources pooled 60.0 % of 5" in text
+
+
+def test_a_recipe_gets_its_engines_noise_draws(tmp_path, monkeypatch):
+    """ENGINE@RECIPE rows are a paired comparison with ENGINE's: the same noise-free trace
+    evaluated under the two labels gives the same noisy readings, hence the same answers
+    (every column but the label equal), while another engine's label draws other noise."""
+    from dataclasses import replace
+
+    from pushpose.analytic.model import build_model
+    from pushpose.analytic.table import table_for
+    from pushpose.studies.trace_study import (
+        IdealObserver,
+        _load,
+        analytic_trace,
+        evaluate,
+        noise_source,
+        output_times,
+    )
+
+    labels = ("bullet@best", "bullet", "analytic")
+    assert [noise_source(b) for b in labels] == ["bullet", "bullet", "analytic"]
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path))
+    sc = _load("hexagon")
+    base = replace(sc, sweep=None)
+    model = build_model(base)
+    times = output_times(base)
+    s0 = list(sc.samples())[3][0]
+    (tr,) = analytic_trace(model, [s0], times)
+    table, ideal = table_for(model), IdealObserver(model, times)
+
+    def row(label: str) -> dict:
+        r = evaluate(base, model, table, ideal, s0, tr, 1.0, 0, label)
+        return {k: v for k, v in r.items() if k not in ("backend", "trace_ms")}
+
+    best, default, other = row("bullet@best"), row("bullet"), row("drake")
+    pd.testing.assert_series_equal(pd.Series(best), pd.Series(default))  # NaN equal to NaN
+    assert best["trace_s0"] != other["trace_s0"]
+
+
+def test_mismatch_tail_counts_the_starts_above_the_floor():
+    """Counted by hand: engine 'e' has 4 noise-free starts with RMS 0.05, 0.08, 0.15, 0.30 deg
+    (2 above 0.1 deg), and 3 wrong answers of which 2 come from those two starts; rows of
+    another scenario or backend are not counted, a backend without rows gives no row."""
+    from pushpose.studies.trace_study import mismatch_tail
+
+    rms = {0.01: 0.05, 0.02: 0.08, 0.03: 0.15, 0.04: 0.30}
+    rows = [("figure5-triangle", "e", 0.0, s, r, "success") for s, r in rms.items()]
+    rows += [
+        ("figure5-triangle", "e", 1.0, 0.03, 0.15, "wrong"),
+        ("figure5-triangle", "e", 2.0, 0.04, 0.30, "wrong"),
+        ("figure5-triangle", "e", 1.0, 0.01, 0.05, "wrong"),
+        ("figure5-triangle", "e", 1.0, 0.02, 0.08, "ambiguous"),
+        ("hexagon", "e", 0.0, 0.05, 0.90, "wrong"),
+        ("figure5-triangle", "f", 0.0, 0.01, 0.50, "wrong"),
+    ]
+    cols = ["scenario", "backend", "sigma_deg", "s0", "model_rms_deg", "trace_outcome"]
+    df = pd.DataFrame(rows, columns=cols)
+    tail = mismatch_tail(df, ["e", "missing"])
+    assert tail.to_dict("records") == [
+        {
+            "backend": "e",
+            "starts": 4,
+            "above": 2,
+            "median": pytest.approx(0.115),
+            "p90": pytest.approx(0.255),  # linear interpolation: 0.15 + 0.7 x 0.15
+            "largest": 0.30,
+            "wrong": 3,
+            "wrong_from_above": 2,
+        }
+    ]
