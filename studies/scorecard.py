@@ -71,6 +71,7 @@ import pandas as pd
 
 from pushpose.atomic import atomic_write_text, output_folder
 from pushpose.errors import ScenarioError
+from pushpose.progress import progress as delayed_progress
 from pushpose.provenance import checkout_commit
 from pushpose.scenario import Scenario, Sweep, load_scenario
 from pushpose.scenarios import bundled_path, bundled_paths
@@ -542,10 +543,16 @@ def run_scorecard(
     # convergence of each engine's default recipe, and the overhead of every recipe
     probes = {key: overhead_probe(name, s0) for key, name, s0 in OVERHEAD_PROBES}
     conv = {e: _convergence(e, recipes[e][0], cache_dir, quick, progress) for e in engines}
+    timings = [(row, key) for row in rows for key in probes]
+    if progress:  # a few s to a minute per recipe and probe, minutes in all: show it
+        timings = delayed_progress(
+            timings, total=len(timings), desc="scorecard overhead", unit="probe", min_total=1
+        )
+    for row, key in timings:
+        r = next(x for x in recipes[row["engine"]] if x.name == row["recipe"])
+        row[key] = _overhead(r, probes[key])
     for row in rows:
         r = next(x for x in recipes[row["engine"]] if x.name == row["recipe"])
-        for key, sc_probe in probes.items():
-            row[key] = _overhead(r, sc_probe)
         row["overhead_target_met"] = overhead_target_met(row)
         row["convergence"] = conv[row["engine"]] if r.role == "default" else None
 
