@@ -25,7 +25,17 @@ def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("scorecard")
     docs = out / "backends.md"
     docs.write_text(f"# Backends\n\nbefore\n\n{sc_mod.MARK_BEGIN}\nold table\n{sc_mod.MARK_END}\n\nafter\n")
-    code = main(
+    # the fewest pairs (OVERHEAD_MIN_PAIRS) per probe: this checks what each figure is made of,
+    # not its precision; the CPU budget that adds pairs is tested with hand-given timings below
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sc_mod, "OVERHEAD_BUDGET_S", 0.0)
+        code = _quick_main(out, docs)
+    assert code == 0
+    return out, docs, json.loads((out / "scorecard.json").read_text())
+
+
+def _quick_main(out, docs) -> int:
+    return main(
         [
             "scorecard",
             "--out",
@@ -42,8 +52,6 @@ def quick(tmp_path_factory):
             "--quiet",
         ]
     )
-    assert code == 0
-    return out, docs, json.loads((out / "scorecard.json").read_text())
 
 
 def test_rows_per_recipe_with_every_column(quick):
