@@ -191,8 +191,12 @@ def read_trace_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         v = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
         bad = np.flatnonzero(~np.isfinite(v))
         if bad.size:
+            raw = df[col].iloc[bad[0]]
+            shown = (
+                repr(raw) if isinstance(raw, str) else ("an empty or NaN value" if pd.isna(raw) else f"{raw}")
+            )
             raise ScenarioError(
-                f"row {int(bad[0]) + 2}: {df[col].iloc[bad[0]]!r} is not a finite number",
+                f"row {int(bad[0]) + 2}: {shown} is not a finite number",
                 file=str(p),
                 key=col,
             )
@@ -780,14 +784,16 @@ def sense_trace(
     sigma: float = DEFAULT_SIGMA_DEG,
     table: SenseTable | None = None,
     settings: dict | None = None,
+    trace_source: str | None = None,
 ) -> TraceResult:
     """Sense s0 from a scenario and readings ``u`` (k,) in file units (deg, or m for a
     line) at ``times`` (k,) s, reading noise ``sigma`` in file units. ``start.s0`` is
-    ignored; ``start.u0`` is the known initial contact."""
+    ignored; ``start.u0`` is the known initial contact. ``trace_source`` (the readings'
+    file) is the file an error about the readings names (default: the scenario's)."""
     model = build_model(scenario)
     t = np.asarray(times, dtype=float)
     uu = np.asarray(u, dtype=float)
-    check_trace(model, t, uu, source=scenario.source)
+    check_trace(model, t, uu, source=trace_source or scenario.source)
     if not (math.isfinite(sigma) and sigma > 0):
         raise ScenarioError(f"sigma must be a finite number > 0, got {sigma!r}", key="--sigma")
     return sense_trace_model(
@@ -940,9 +946,11 @@ def sense_trace_joint(
     estimate: Sequence[str] = ("mu",),
     tables: ParamTables | None = None,
     settings: dict | None = None,
+    trace_source: str | None = None,
 ) -> TraceResult:
     """Sense s0 and one friction coefficient together (``estimate``: ``["mu"]`` or
-    ``["contact.mu"]``, optionally ``NAME=LO:HI``); readings and sigma in file units.
+    ``["contact.mu"]``, optionally ``NAME=LO:HI``); readings and sigma in file units;
+    ``trace_source`` as in :func:`sense_trace`.
 
     The likelihood is evaluated on the tables over (p nodes x s0 grid), every 2-D local
     maximum is refined on their tensor cubic and, if the likelihood-ratio test might keep
@@ -957,7 +965,7 @@ def sense_trace_joint(
     model = build_model(scenario)
     t = np.asarray(times, dtype=float)
     uu = np.asarray(u, dtype=float)
-    check_trace(model, t, uu, source=scenario.source)
+    check_trace(model, t, uu, source=trace_source or scenario.source)
     if not (math.isfinite(sigma) and sigma > 0):
         raise ScenarioError(f"sigma must be a finite number > 0, got {sigma!r}", key="--sigma")
     sig = float(model.finger.u_internal(sigma))

@@ -349,9 +349,11 @@ def _sense_trace_cli(scenario, args: argparse.Namespace) -> int:
     t, u = read_trace_csv(args.trace)
     sigma = 0.5 if args.sigma is None else args.sigma
     if args.estimate:
-        result = sense_trace_joint(scenario, t, u, sigma=sigma, estimate=args.estimate)
+        result = sense_trace_joint(
+            scenario, t, u, sigma=sigma, estimate=args.estimate, trace_source=args.trace
+        )
     else:
-        result = sense_trace(scenario, t, u, sigma=sigma)
+        result = sense_trace(scenario, t, u, sigma=sigma, trace_source=args.trace)
     if args.json:
         print(json.dumps(result.as_dict()))
         return 0

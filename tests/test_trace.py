@@ -212,16 +212,23 @@ def _write(tmp_path, text):
     [
         ("t,v\n0.1,80\n", "missing column 'u'"),
         ("t,u\n0.2,80\n0.1,81\n", "do not increase"),
-        ("t,u\n0.1,nan\n", "not a finite number"),
-        ("t,u\n0.1,abc\n", "not a finite number"),
+        ("t,u\n0.1,80\n0.1,81\n", "do not increase"),
+        ("t,u\n-0.1,80\n", "outside the push"),
+        ("t,u\n0.1,nan\n", "row 2: an empty or NaN value is not a finite number"),
+        ("t,u\n0.1,\n", "row 2: an empty or NaN value is not a finite number"),
+        ("t,u\n0.1,inf\n", "row 2: inf is not a finite number"),
+        ("t,u\n0.1,abc\n", "row 2: 'abc' is not a finite number"),
         ("t,u\n", "no readings"),
     ],
 )
-def test_bad_trace_files(tmp_path, capsys, text, needle):
+@pytest.mark.parametrize("estimate", [[], ["--estimate", "mu"]], ids=["s0", "s0-mu"])
+def test_bad_trace_files(tmp_path, capsys, text, needle, estimate):
+    """One line, exit 2, naming the trace file (not the scenario) and the column."""
     p = _write(tmp_path, text)
-    code = main(["sense", str(bundled("figure5-triangle").source), "--trace", str(p), "--json"])
+    code = main(["sense", str(bundled("figure5-triangle").source), "--trace", str(p), "--json", *estimate])
     err = capsys.readouterr().err
     assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
+    assert err.startswith(f"pushpose: error: {p}: ") and "np.float64" not in err
 
 
 def test_read_trace_csv_refuses_a_missing_file(tmp_path):
