@@ -520,6 +520,7 @@ def run_scorecard(
         metrics = pd.concat([metrics, m_e[m_e["backend"] == e]], ignore_index=True)
         skipped = [*skipped, *skip_e]
     rows: list[dict[str, Any]] = []
+    row_recipes: list[ScoreRecipe] = []  # each row's recipe, beside it
     for e in engines:
         for r in recipes[e]:
             if r.role == "default":
@@ -539,20 +540,19 @@ def run_scorecard(
                     "accuracy": _accuracy(m, durations),
                 }
             )
+            row_recipes.append(r)
 
     # convergence of each engine's default recipe, and the overhead of every recipe
     probes = {key: overhead_probe(name, s0) for key, name, s0 in OVERHEAD_PROBES}
     conv = {e: _convergence(e, recipes[e][0], cache_dir, quick, progress) for e in engines}
-    timings = [(row, key) for row in rows for key in probes]
+    timings = [(row, r, key) for row, r in zip(rows, row_recipes, strict=True) for key in probes]
     if progress:  # a few s to a minute per recipe and probe, minutes in all: show it
         timings = delayed_progress(
             timings, total=len(timings), desc="scorecard overhead", unit="probe", min_total=1
         )
-    for row, key in timings:
-        r = next(x for x in recipes[row["engine"]] if x.name == row["recipe"])
+    for row, r, key in timings:
         row[key] = _overhead(r, probes[key])
-    for row in rows:
-        r = next(x for x in recipes[row["engine"]] if x.name == row["recipe"])
+    for row, r in zip(rows, row_recipes, strict=True):
         row["overhead_target_met"] = overhead_target_met(row)
         row["convergence"] = conv[row["engine"]] if r.role == "default" else None
 
