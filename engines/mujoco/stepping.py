@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from itertools import pairwise
 from typing import Any
 
 import mujoco
@@ -26,7 +27,19 @@ from .model import MujocoModel, settle
 from .readout import PushReadout
 from .settings import SLIDE_RATIO
 
-__all__ = ["PushRun"]
+__all__ = ["PushRun", "interval_steps"]
+
+
+def interval_steps(t_out: np.ndarray, dt: float) -> list[tuple[float, int]]:
+    """The steps between consecutive output times ``t_out`` ((n_out,) s) at the requested
+    step ``dt`` (s): one (h s, count) per interval (n_out - 1 of them), count =
+    ceil(interval / dt) (less 1e-9, so an interval of a whole number of ``dt`` in floats
+    stays whole) and h = interval / count, the largest step not above ``dt`` dividing it."""
+    out = []
+    for a, b in pairwise(t_out):
+        n = max(1, math.ceil((b - a) / dt - 1e-9))
+        out.append((float((b - a) / n), n))
+    return out
 
 
 class PushRun(PushReadout):
@@ -58,28 +71,23 @@ class PushRun(PushReadout):
 
     def plan_steps(self, t_out: np.ndarray, dt_req: float) -> tuple[list[tuple[float, int, int]], list]:
         """The steps of the push: per output row ``i`` (of ``t_out``, (n_out,) s) the step
-        size h (s), the number of sub-steps to the next row and the index of its first step
-        in the targets; and the targets, the prescribed finger positions p(t + h) (m) one
-        step ahead of every step, as a list of [x, y] (the last row's: the step a next row
-        would take). All targets come from one :meth:`FingerMotion.position` call on the
-        step times the row-by-row loop used, ``t_a + h k + h``, so the same numbers."""
-        n_out = len(t_out)
+        size h (s), the number of sub-steps to the next row (both from
+        :func:`interval_steps`, the plan the raw timer steps too) and the index of its first
+        step in the targets; and the targets, the prescribed finger positions p(t + h) (m)
+        one step ahead of every step, as a list of [x, y] (the last row's: the step a next
+        row would take, of the step size before it). All targets come from one
+        :meth:`FingerMotion.position` call on the step times the row-by-row loop used,
+        ``t_a + h k + h``, so the same numbers."""
         plan = []
         times = []
         first = 0
         h = dt_req
-        for i in range(n_out):
-            t_a = float(t_out[i])
-            if i == n_out - 1:
-                plan.append((h, 1, first))
-                times.append(np.array([t_a + h]))
-                break
-            span = t_out[i + 1] - t_a
-            n_sub = max(1, math.ceil(span / dt_req - 1e-9))
-            h = float(span / n_sub)
+        for t_a, (h, n_sub) in zip(t_out[:-1].tolist(), interval_steps(t_out, dt_req), strict=True):
             plan.append((h, n_sub, first))
             times.append(t_a + h * np.arange(n_sub) + h)
             first += n_sub
+        plan.append((h, 1, first))  # the last row
+        times.append(np.array([float(t_out[-1]) + h]))
         return plan, self.motion.position(np.concatenate(times)).tolist()
 
     def run(self) -> Trajectory:

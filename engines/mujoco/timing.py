@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Mapping
-from itertools import pairwise
 from typing import Any
 
 import mujoco
@@ -18,20 +16,16 @@ from pushpose.scenario import Scenario
 from pushpose.trajectory import output_grid
 
 from .model import build_model, settle
+from .stepping import interval_steps
 
 __all__ = ["push_step_sizes", "raw_step_seconds"]
 
 
 def push_step_sizes(sc: Scenario, dt: float) -> list[tuple[float, int]]:
     """The steps a push of ``sc`` takes at the requested ``dt`` (s): one (h s, count) per
-    output interval, h the largest step not above ``dt`` dividing the interval (as
-    :class:`~pushpose.engines.mujoco.stepping.PushRun` steps)."""
-    t_out = output_grid(sc.duration, sc.output_dt)
-    out = []
-    for a, b in pairwise(t_out):
-        n = max(1, math.ceil((b - a) / dt - 1e-9))
-        out.append(((b - a) / n, n))
-    return out
+    output interval, h the largest step not above ``dt`` dividing the interval: the plan
+    :class:`~pushpose.engines.mujoco.stepping.PushRun` steps by (:func:`.stepping.interval_steps`)."""
+    return interval_steps(output_grid(sc.duration, sc.output_dt), dt)
 
 
 def raw_step_seconds(sc: Scenario, st: Mapping[str, Any], steps: int | None = None) -> float:
