@@ -80,7 +80,6 @@ __all__ = [
     "OVERHEAD_MAX_PAIRS",
     "OVERHEAD_MIN_PAIRS",
     "OVERHEAD_PROBES",
-    "OVERHEAD_REPEATS",
     "OVERHEAD_TARGET",
     "QUICK",
     "ScoreRecipe",
@@ -227,8 +226,6 @@ OVERHEAD_MIN_PAIRS = 3
 #: :data:`OVERHEAD_MAX_PAIRS` pairs (odd): a 0.3 s push gets 9-11 pairs, a 20 s one 3.
 OVERHEAD_BUDGET_S = 6.0
 OVERHEAD_MAX_PAIRS = 11
-#: Kept for older scorecard files and callers: the fewest timings of each side.
-OVERHEAD_REPEATS = OVERHEAD_MIN_PAIRS
 
 
 def _paired_timings(push: Callable[[], float], raw: Callable[[], float]) -> list[tuple[float, float]]:
@@ -573,7 +570,6 @@ def run_scorecard(
         "overhead_probe": {"scenario": OVERHEAD_PROBES[0][1], "s0_m": OVERHEAD_PROBES[0][2]},
         "overhead_probes": [{"key": k, "scenario": n, "s0_m": s0} for k, n, s0 in OVERHEAD_PROBES],
         "overhead_target": OVERHEAD_TARGET,
-        "overhead_repeats": OVERHEAD_REPEATS,
         "overhead_budget_s": OVERHEAD_BUDGET_S,
         "overhead_min_pairs": OVERHEAD_MIN_PAIRS,
         "overhead_max_pairs": OVERHEAD_MAX_PAIRS,
