@@ -15,11 +15,11 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "engines" / "mujoco-glue"))
-from dump_pushes import dump  # noqa: E402
+from dump_pushes import dump
 
-from pushpose.registry import get_backend  # noqa: E402
-from pushpose.scenario import load_scenario  # noqa: E402
-from pushpose.scenarios import bundled_path  # noqa: E402
+from pushpose.registry import get_backend
+from pushpose.scenario import load_scenario
+from pushpose.scenarios import bundled_path
 
 #: (label, bundled scenario, s0 m, output dt s or None for the file's, settings)
 CASES = (

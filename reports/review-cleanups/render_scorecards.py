@@ -38,7 +38,9 @@ def main() -> None:
                 continue  # the file deleted at that commit
             variants = [("as committed", doc)]
             if "overhead_min_pairs" in doc:
-                variants.append(("without overhead_repeats", {k: v for k, v in doc.items() if k != "overhead_repeats"}))
+                variants.append(
+                    ("without overhead_repeats", {k: v for k, v in doc.items() if k != "overhead_repeats"})
+                )
             for label, d in variants:
                 try:
                     md = markdown(d)
