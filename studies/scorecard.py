@@ -70,6 +70,13 @@ import numpy as np
 import pandas as pd
 
 from pushpose.atomic import atomic_write_text, output_folder
+from pushpose.engines.timing import (
+    OVERHEAD_BUDGET_S,
+    OVERHEAD_MAX_PAIRS,
+    OVERHEAD_MIN_PAIRS,
+    pair_overhead,
+    paired_timings,
+)
 from pushpose.errors import ScenarioError
 from pushpose.progress import progress as delayed_progress
 from pushpose.provenance import checkout_commit
@@ -219,66 +226,14 @@ def _accuracy(metrics: pd.DataFrame, durations: Mapping[str, float]) -> dict[str
     }
 
 
-#: Fewest (push, raw) pairs the overhead's median is taken over; odd, so the median is one
-#: pair's ratio (and ``cpu_s`` / (``steps`` x ``raw_step_s``) is exactly the figure).
-OVERHEAD_MIN_PAIRS = 3
-#: Pairs are timed until both sides together have spent this much CPU time (s), up to
-#: :data:`OVERHEAD_MAX_PAIRS` pairs (odd): a 0.3 s push gets 9-11 pairs, a 20 s one 3.
-OVERHEAD_BUDGET_S = 6.0
-OVERHEAD_MAX_PAIRS = 11
-
-
 def _paired_timings(push: Callable[[], float], raw: Callable[[], float]) -> list[tuple[float, float]]:
-    """Interleaved CPU timings of the overhead's two sides: pairs (``push()`` s, ``raw()`` s,
-    the raw CPU time of as many steps as the push takes: the caller scales the per-step
-    time), the push first in pairs 0, 2, ... and the raw steps first in pairs 1, 3, ..., so
-    that a slow phase of the machine hits both sides of a pair alike (the two sides' timings
-    are correlated over seconds, ``reports/engines/overhead-spread/README.md``) and neither
-    side is always the one run just after the other. At least :data:`OVERHEAD_MIN_PAIRS`,
-    then more until both sides together spent :data:`OVERHEAD_BUDGET_S` of CPU, at most
-    :data:`OVERHEAD_MAX_PAIRS`, and always an odd number."""
-    pairs: list[tuple[float, float]] = []
-    spent = 0.0
-    while len(pairs) < OVERHEAD_MAX_PAIRS and (
-        len(pairs) < OVERHEAD_MIN_PAIRS or spent < OVERHEAD_BUDGET_S or len(pairs) % 2 == 0
-    ):
-        if len(pairs) % 2 == 0:
-            p = push()
-            r = raw()
-        else:
-            r = raw()
-            p = push()
-        pairs.append((p, r))
-        spent += p + r
-    return pairs
-
-
-def pair_overhead(pairs: Sequence[tuple[float, float]], steps: int) -> dict[str, Any]:
-    """The overhead from interleaved timings ``pairs`` of (push CPU s, raw CPU s of
-    ``steps`` steps): each pair's ratio push / raw, the figure the median pair's (an odd
-    count: a real pair; an even one: the lower middle), with that pair's ``cpu_s`` and
-    ``raw_step_s`` (s per step), and the spread of the ratios: ``overhead_min``,
-    ``overhead_max``, ``overhead_q1`` / ``overhead_q3`` (quartiles, linear interpolation),
-    ``pairs`` (the count), ``pair_ratios`` (in timing order); and, for comparison, the
-    ratio of the two sides' minima over the same pairs (``overhead_of_minima``)."""
-    if not pairs:
-        raise ValueError("pair_overhead: no timings")
-    ratios = [p / r for p, r in pairs]
-    order = sorted(range(len(ratios)), key=ratios.__getitem__)
-    mid = order[(len(ratios) - 1) // 2]
-    q1, q3 = np.percentile(ratios, [25, 75])
-    return {
-        "overhead": ratios[mid],
-        "cpu_s": pairs[mid][0],
-        "raw_step_s": pairs[mid][1] / steps,
-        "overhead_min": min(ratios),
-        "overhead_max": max(ratios),
-        "overhead_q1": float(q1),
-        "overhead_q3": float(q3),
-        "pairs": len(ratios),
-        "pair_ratios": ratios,
-        "overhead_of_minima": min(p for p, _ in pairs) / min(r for _, r in pairs),
-    }
+    """The overhead's interleaved (push s, raw s) CPU timings:
+    :func:`pushpose.engines.timing.paired_timings` with this module's
+    :data:`OVERHEAD_MIN_PAIRS`, :data:`OVERHEAD_BUDGET_S` and :data:`OVERHEAD_MAX_PAIRS`
+    (read at each call, the values the scorecard file records)."""
+    return paired_timings(
+        push, raw, min_pairs=OVERHEAD_MIN_PAIRS, budget_s=OVERHEAD_BUDGET_S, max_pairs=OVERHEAD_MAX_PAIRS
+    )
 
 
 #: The overhead probes: (row key, bundled scenario, s0 m). The triangle is the Figure 5 push;
