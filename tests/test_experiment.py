@@ -24,9 +24,17 @@ TRIANGLE = SCENARIOS / "figure5-triangle.toml"
 S0 = [0.05, 0.08, 0.2, 0.3]
 
 
+@pytest.fixture(scope="module")
+def _module_cache(tmp_path_factory):
+    """One table cache for this module's tests (all on the Figure 5 triangle): its sensing
+    table is built once, not once per test. Tables are keyed by everything that can change
+    them (tests/test_sensing.py), so sharing them cannot change a result."""
+    return tmp_path_factory.mktemp("cache")
+
+
 @pytest.fixture
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path / "cache"))
+def cache(_module_cache, monkeypatch):
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(_module_cache))
 
 
 @pytest.mark.slow  # 68 s in the measured suite (--durations at load ~22)

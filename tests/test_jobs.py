@@ -118,6 +118,9 @@ def _two_samples(tmp_path: Path) -> Path:
     return path
 
 
+# 17 s of `make test` (--durations, load ~4): moved out of the fast suite, still run in CI
+# by .ci/run's `pytest -m slow tests/test_jobs.py` step, which starts the same cluster fixture
+@pytest.mark.slow
 def test_run_on_a_dask_cluster_gives_the_local_metrics(cluster, tmp_path):
     scenario = _two_samples(tmp_path)
     common = ("run", str(scenario), "--quiet", "--no-report")

@@ -20,10 +20,19 @@ from pushpose.cli import main
 GATE = ROOT / ".ci" / "gate"
 
 
+#: the gate's Figure 5 sweep (linspace(0.002, 0.337, 10)) cut to its samples 0, 3, 6, 9: the
+#: same pushes as in `make gate`, which runs all ten, at 4/10 of the cost of this fixture
+GATE_SUBSET = ("num = 10", "num = 4")
+
+
 @pytest.fixture(scope="module")
 def gate_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("gate")
-    code = main(["run", str(GATE / "figure5.toml"), "--out", str(out), "--quiet"])
+    text = (GATE / "figure5.toml").read_text()
+    assert GATE_SUBSET[0] in text
+    scenario = tmp_path_factory.mktemp("scenario") / "figure5.toml"
+    scenario.write_text(text.replace(*GATE_SUBSET))
+    code = main(["run", str(scenario), "--out", str(out), "--quiet"])
     assert code == 0
     return out
 
@@ -42,7 +51,7 @@ def test_run_writes_the_contract_outputs(gate_run):
         "sensitive",
         "within_tolerance",
     ]
-    assert set(m["backend"]) == {"pymunk", "mujoco"} and len(m) == 20
+    assert set(m["backend"]) == {"pymunk", "mujoco"} and len(m) == 8
     recipes = dict(zip(m["backend"], m["recipe"], strict=True))
     assert recipes["mujoco"].startswith("MuJoCo feet (") and ", elliptic cone, N = " in recipes["mujoco"]
     assert recipes["pymunk"].startswith("pymunk contacts + implicit support friction solved by this project")
