@@ -93,7 +93,15 @@ def test_polar_feet_on_an_ellipse_integrate_its_moments():
     assert _poly(pts, w, 2, 2) == pytest.approx(e.a**2 * e.b**2 / 24, rel=1e-12)
 
 
-def test_bullet_on_its_feet_is_the_analytic_model_on_the_same_points():
+@pytest.fixture(scope="module")
+def default_push():
+    """Bullet's push of Figure 5 from s0 = 5 cm at the default settings: one run shared by
+    the two tests that judge it (against the analytic model on its feet and on the
+    scenario's own pressure) instead of one run each (7-8 s apiece in the suite)."""
+    return BulletSimulator().run(_fig5(0.05))
+
+
+def test_bullet_on_its_feet_is_the_analytic_model_on_the_same_points(default_push):
     # the backend's own dynamics, quadrature aside: the analytic model with the feet's
     # points and loads as its support (plane.pressure kind "points") is the oracle.
     # Measured 0.006-0.021 deg on Figure 5 samples 4, 19, 39 and 0.080 deg here (s0 = 5 cm)
@@ -104,7 +112,7 @@ def test_bullet_on_its_feet_is_the_analytic_model_on_the_same_points():
     obj = TRI
     pts, w = bullet_support(obj, None, _settings()["support_points"])
     same = on_support_points(sc, pts, w)
-    traj = BulletSimulator().run(sc)
+    traj = default_push
     ref = make_backend("analytic").run(same)
     both = (traj.contact != "none") & (ref.contact != "none")
     assert both.sum() > 0.9 * len(both)
@@ -176,9 +184,9 @@ def test_mujoco_style_feet_get_the_friction_wrong_under_rotation():
     assert abs(a[2] - expected[2]) < 0.3 * abs(expected[2])
 
 
-def test_default_push_agrees_with_the_analytic_model():
+def test_default_push_agrees_with_the_analytic_model(default_push):
     sc = _fig5(0.05)
-    traj = BulletSimulator().run(sc)
+    traj = default_push
     ref = make_backend("analytic").run(sc)
     both = (traj.contact != "none") & (ref.contact != "none")
     # measured 0.081 deg at the defaults (63 Radon feet; 0.045 deg with 28 feet on one
