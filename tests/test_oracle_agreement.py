@@ -122,6 +122,25 @@ def degenerate_scenarios() -> dict[str, object]:
 
 GRID = np.linspace(0.0, 1.0, 101)
 
+#: oracle pushes already computed in this module, by (scenario repr, sample times): several
+#: tests judge the same push (energy balance, constraints, symmetry, agreement with the
+#: backend), so each is integrated once; the repr holds every field of the scenario
+_ORACLE_PUSHES: dict[tuple[str, bytes], dict] = {}
+
+
+def oracle_push(sc, times) -> dict:
+    """``oracle.oracle_push(sc, times)``, computed once per scenario and times in this module.
+    Its arrays are made read-only, so no test can change what another one judges."""
+    times = np.asarray(times, dtype=float)
+    key = (repr(sc), times.tobytes())
+    if key not in _ORACLE_PUSHES:
+        r = oracle.oracle_push(sc, times)
+        for v in r.values():
+            if isinstance(v, np.ndarray):
+                v.flags.writeable = False
+        _ORACLE_PUSHES[key] = r
+    return _ORACLE_PUSHES[key]
+
 
 def cross(a, b) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
@@ -203,7 +222,7 @@ def _frictionless_cases():
 def test_frictionless_kinetic_energy_equals_finger_work(name):
     """mu = 0: 1/2 (|xdot|^2 + eta^2 thetadot^2) = int lambda n . v_f dt (per unit mass)."""
     sc = _frictionless_cases()[name]
-    r = oracle.oracle_push(sc, GRID)
+    r = oracle_push(sc, GRID)
     ok = np.isfinite(r["kinetic"])
     ke, work = r["kinetic"][ok], r["work"][ok]
     assert ke[-1] > 1e-4  # it really moved
@@ -224,7 +243,7 @@ def test_frictionless_kinetic_energy_equals_finger_work(name):
 def test_energy_balance_with_support_friction(name):
     """With friction: kinetic energy = finger work - int (mu g / A) int |v_p| dA dt."""
     sc = pair_scenarios()[name]
-    r = oracle.oracle_push(sc, GRID)
+    r = oracle_push(sc, GRID)
     ok = np.isfinite(r["kinetic"])
     ke, work, diss = r["kinetic"][ok], r["work"][ok], r["dissipation"][ok]
     assert diss[-1] > 0.5 * work[-1]  # friction matters here
@@ -271,7 +290,7 @@ def constraint_residuals(sc, r):
 )
 def test_constraints_hold_along_the_push(name):
     sc = pair_scenarios()[name]
-    r = oracle.oracle_push(sc, GRID)
+    r = oracle_push(sc, GRID)
     gap, nerr = constraint_residuals(sc, r)
     assert gap < 1e-10
     assert nerr < 1e-10
@@ -280,7 +299,7 @@ def test_constraints_hold_along_the_push(name):
 @pytest.mark.parametrize("name", list(degenerate_scenarios()))
 def test_push_through_centroid_of_symmetric_shape_is_pure_translation(name):
     sc = degenerate_scenarios()[name]
-    r = oracle.oracle_push(sc, GRID)
+    r = oracle_push(sc, GRID)
     _, wd0 = oracle.oracle_initial_accelerations(sc)
     assert abs(wd0) < 1e-12
     assert np.all(np.isfinite(r["theta"]))
@@ -420,7 +439,7 @@ def analytic(sc):
 def agreement(sc):
     """Run both; return the backend trajectory, the oracle dict and the differences."""
     traj = analytic(sc)
-    r = oracle.oracle_push(sc, traj.t)
+    r = oracle_push(sc, traj.t)
     line = sc.finger.shape == "line"
     du = traj.u - r["u"]
     du = du if line else wrap_deg(du)
