@@ -52,6 +52,16 @@ def on_support_points(sc: Scenario, points, weights) -> Scenario:
     return dataclasses.replace(sc, plane=dataclasses.replace(sc.plane, pressure=spec))
 
 
+@pytest.fixture(scope="session")
+def shared_tables(tmp_path_factory) -> Path:
+    """A ``PUSHPOSE_CACHE`` folder shared by the tests that only use sensing tables (not
+    the ones that check the cache itself, which keep a private one): a table the suite
+    needs in several modules (the Figure 5 triangle's, the hexagon's) is built once. Tables
+    are keyed by everything that can change them (tests/test_sensing.py), so sharing them
+    cannot change a result; the folder is private to the test session."""
+    return tmp_path_factory.mktemp("shared-tables")
+
+
 @pytest.fixture
 def triangle() -> Scenario:
     return bundled("figure5-triangle")

@@ -24,17 +24,11 @@ TRIANGLE = SCENARIOS / "figure5-triangle.toml"
 S0 = [0.05, 0.08, 0.2, 0.3]
 
 
-@pytest.fixture(scope="module")
-def _module_cache(tmp_path_factory):
-    """One table cache for this module's tests (all on the Figure 5 triangle): its sensing
-    table is built once, not once per test. Tables are keyed by everything that can change
-    them (tests/test_sensing.py), so sharing them cannot change a result."""
-    return tmp_path_factory.mktemp("cache")
-
-
 @pytest.fixture
-def cache(_module_cache, monkeypatch):
-    monkeypatch.setenv("PUSHPOSE_CACHE", str(_module_cache))
+def cache(shared_tables, monkeypatch):
+    """The session's shared table cache (conftest.py): the Figure 5 triangle's sensing
+    table is built once for these tests, not once per test."""
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(shared_tables))
 
 
 @pytest.mark.slow  # 68 s in the measured suite (--durations at load ~22)

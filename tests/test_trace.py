@@ -249,14 +249,14 @@ def test_cli_trace_json(tmp_path, capsys, setup):
     assert c["s0"] == pytest.approx(0.05, abs=1e-4)
 
 
-def test_experiment_reports_trace_sensing(tmp_path, monkeypatch):
+def test_experiment_reports_trace_sensing(tmp_path, monkeypatch, shared_tables):
     """``run_experiment`` senses every push's whole trace beside the three contacts, and
     summarises both over all samples (the analytic model's own pushes at sigma = 0)."""
     import pandas as pd
 
     from pushpose.studies.experiment import run_experiment
 
-    monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(shared_tables))  # the hexagon's table, built once
     out = tmp_path / "exp"
     df = run_experiment(
         out,

@@ -135,10 +135,11 @@ def test_miss_classification_counts_hand_made_rows():
 
 
 @pytest.fixture(scope="module")
-def triangle(tmp_path_factory):
-    """The Figure 5 triangle pushed for its full 1 s (100 readings), table in a private cache."""
+def triangle(shared_tables):
+    """The Figure 5 triangle pushed for its full 1 s (100 readings), table in the session's
+    shared cache (conftest.py)."""
     mp = pytest.MonkeyPatch()
-    mp.setenv("PUSHPOSE_CACHE", str(tmp_path_factory.mktemp("tables")))
+    mp.setenv("PUSHPOSE_CACHE", str(shared_tables))
     sc = dataclasses.replace(bundled("figure5-triangle"), sweep=None)
     model = build_model(sc)
     yield sc, model, table_for(model), output_times(sc)

@@ -183,7 +183,7 @@ def test_calibration_is_reported_per_data_source(tmp_path):
     assert "analytic 66.7 % of 3; eng 50.0 % of 2; all sources pooled 60.0 % of 5" in text
 
 
-def test_a_recipe_gets_its_engines_noise_draws(tmp_path, monkeypatch):
+def test_a_recipe_gets_its_engines_noise_draws(monkeypatch, shared_tables):
     """ENGINE@RECIPE rows are a paired comparison with ENGINE's: the same noise-free trace
     evaluated under the two labels gives the same noisy readings, hence the same answers
     (every column but the label equal), while another engine's label draws other noise."""
@@ -202,7 +202,7 @@ def test_a_recipe_gets_its_engines_noise_draws(tmp_path, monkeypatch):
 
     labels = ("bullet@best", "bullet", "analytic")
     assert [noise_source(b) for b in labels] == ["bullet", "bullet", "analytic"]
-    monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path))
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(shared_tables))  # the hexagon's table, built once
     sc = _load("hexagon")
     base = replace(sc, sweep=None)
     model = build_model(base)
