@@ -25,8 +25,10 @@ S0 = [0.05, 0.08, 0.2, 0.3]
 
 
 @pytest.fixture
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("PUSHPOSE_CACHE", str(tmp_path / "cache"))
+def cache(shared_tables, monkeypatch):
+    """The session's shared table cache (conftest.py): the Figure 5 triangle's sensing
+    table is built once for these tests, not once per test."""
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(shared_tables))
 
 
 @pytest.mark.slow  # 68 s in the measured suite (--durations at load ~22)
