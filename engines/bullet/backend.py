@@ -35,8 +35,8 @@ class BulletSimulator(EngineSimulator):
         (
             "best",
             "best",
-            {"support_points": 175, "foot_mass": 2.75e-4, "dt": 2.5e-4},
-            "175 Radon feet on a triangle (5 multibodies tied by gears), feet of 0.275 g, dt = 0.25 ms "
+            {"support_points": 112, "foot_mass": 3e-4, "dt": 5e-4},
+            "112 Radon feet on a triangle (3 multibodies tied by gears), feet of 0.3 g, dt = 0.5 ms "
             "(reports/engines/bullet-best/)",
         ),
         ("gauss", "alternative", {"quadrature": "gauss"}, "earlier 3-point Gauss feet (36 on a triangle)"),
