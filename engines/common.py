@@ -10,6 +10,7 @@ than ``REFERENCE_GRACE_S`` before the analytic model's own contact loss.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from itertools import pairwise
 from typing import Any
@@ -30,6 +31,7 @@ __all__ = [
     "EngineSimulator",
     "check_contact_against_reference",
     "speed_limit",
+    "substeps",
 ]
 
 #: An engine may lose contact this long before the analytic model does, s.
@@ -65,6 +67,14 @@ MAX_SPEED = Setting(
     "fail (kind 'unstable') when the object moves faster than this plus the finger's top speed",
     minimum=0.0,
 )
+
+
+def substeps(span: float, dt: float) -> tuple[float, int]:
+    """How an engine steps an interval of ``span`` s at the requested step ``dt`` s: (h s, n),
+    n = ceil(span / dt) steps (less 1e-9, so a span of a whole number of ``dt`` in floats stays
+    whole; at least one) of h = span / n, the largest step not above ``dt`` dividing it."""
+    n = max(1, math.ceil(span / dt - 1e-9))
+    return span / n, n
 
 
 def check_contact_against_reference(scenario: Scenario, traj: Trajectory, backend: str) -> None:

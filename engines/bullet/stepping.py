@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from pushpose.engines.common import speed_limit
+from pushpose.engines.common import speed_limit, substeps
 from pushpose.geometry import DiscFinger, ObjectShape, PolygonShape, initial_pose
 from pushpose.motion import FingerMotion
 from pushpose.pressure import scenario_pressure
@@ -121,9 +121,7 @@ class PushRun:
         """The steps from output time ``t_a`` to ``t_b`` (s) at most ``dt`` (s) long:
         (their length h s, their times (n + 1,) s, the finger's targets there (n + 1, 2) m);
         step k drives the finger from target k to k + 1."""
-        span = t_b - t_a
-        n_sub = max(1, math.ceil(span / dt - 1e-9))
-        h = span / n_sub
+        h, n_sub = substeps(t_b - t_a, dt)
         ts = t_a + h * np.arange(n_sub + 1)
         return h, ts, self.motion.position(ts)
 

@@ -33,7 +33,7 @@ import pydrake
 from numpy.typing import NDArray
 from pydrake.math import RigidTransform, RotationMatrix
 
-from pushpose.engines.common import EngineSimulator, speed_limit
+from pushpose.engines.common import EngineSimulator, speed_limit, substeps
 from pushpose.engines.contact_rows import ContactRows
 from pushpose.engines.drake.model import TANGENT_LENGTH, DrakeModel, cached_model
 from pushpose.engines.drake.settings import BODY_Z, SETTINGS, WALL_HALF, WALL_THICKNESS
@@ -69,7 +69,7 @@ def model_for(scenario: Scenario, settings: Mapping[str, Any]) -> tuple[DrakeMod
     pressure = scenario_pressure(scenario, obj)
     # the step: the largest not above dt that divides the output interval
     out_dt = float(scenario.output_dt)
-    step = out_dt / max(1, math.ceil(out_dt / float(settings["dt"]) - 1e-9))
+    step, _ = substeps(out_dt, float(settings["dt"]))
     pm = cached_model(
         obj,
         {**settings, "dt": step},
@@ -535,8 +535,7 @@ class _PushRun(ContactRows):
             t_a = float(t_out[i])
             if i < n_out - 1:
                 span = t_out[i + 1] - t_a
-                n_sub = max(1, math.ceil(span / dt_req - 1e-9))
-                h = span / n_sub
+                h, n_sub = substeps(span, dt_req)
             if abs(h - float(pm.plant.time_step())) > 1e-12 * h:
                 raise BackendError(
                     f"output interval {span:.6g} s is not a whole number of steps of {dt_req:.6g} s "

@@ -14,7 +14,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from pushpose.engines.common import speed_limit
+from pushpose.engines.common import speed_limit, substeps
 from pushpose.errors import BackendError
 from pushpose.geometry import Finger, ObjectShape, initial_pose
 from pushpose.motion import FingerMotion
@@ -32,14 +32,9 @@ __all__ = ["PushRun", "interval_steps"]
 
 def interval_steps(t_out: np.ndarray, dt: float) -> list[tuple[float, int]]:
     """The steps between consecutive output times ``t_out`` ((n_out,) s) at the requested
-    step ``dt`` (s): one (h s, count) per interval (n_out - 1 of them), count =
-    ceil(interval / dt) (less 1e-9, so an interval of a whole number of ``dt`` in floats
-    stays whole) and h = interval / count, the largest step not above ``dt`` dividing it."""
-    out = []
-    for a, b in pairwise(t_out):
-        n = max(1, math.ceil((b - a) / dt - 1e-9))
-        out.append((float((b - a) / n), n))
-    return out
+    step ``dt`` (s): one (h s, count) per interval (n_out - 1 of them), split by
+    :func:`~pushpose.engines.common.substeps` as every engine splits its intervals."""
+    return [substeps(float(b - a), dt) for a, b in pairwise(t_out)]
 
 
 class PushRun(PushReadout):

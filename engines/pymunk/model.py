@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from pushpose.engines.common import substeps
 from pushpose.engines.support import engine_outline, pressure_support
 from pushpose.errors import BackendError
 from pushpose.geometry import (
@@ -89,8 +90,7 @@ class PushSpace:
 
         # time grid: a whole number of steps per output interval
         self.n_out = max(1, int(np.round(sc.duration / sc.output_dt)))
-        self.per_out = max(1, math.ceil(sc.output_dt / float(settings["dt"]) - 1e-9))
-        self.dt = sc.output_dt / self.per_out
+        self.dt, self.per_out = substeps(sc.output_dt, float(settings["dt"]))
         self.n_steps = self.n_out * self.per_out
         self.t_steps = np.arange(self.n_steps + 2) * self.dt
         self.P = self.motion.position(self.t_steps)  # prescribed finger path at step times

@@ -1,4 +1,4 @@
-"""Dump MuJoCo pushes whose step plan is not the plain one, to a pickle for compare_pushes.py.
+"""Dump an engine's pushes whose step plan is not the plain one, to a pickle for compare_pushes.py.
 
 The cases the step plan (``PushRun.plan_steps``) treats differently: an output interval that
 is not a whole number of steps (dt 1.5 ms on the 10 ms grid: 7 steps of 1.43 ms), an output
@@ -6,7 +6,7 @@ dt that does not divide the duration (30 ms: a last interval of 10 ms), an outpu
 one interval, and the bundled Figure 5 triangle, ellipse and finger-friction pushes at
 s0 = 0.05 m with the backend's defaults.
 
-Usage: python reports/review-cleanups/dump_plan_pushes.py OUT.pkl
+Usage: python reports/review-cleanups/dump_plan_pushes.py OUT.pkl [ENGINE]   (default mujoco)
 """
 
 import dataclasses
@@ -36,7 +36,7 @@ CASES = (
 
 def main() -> None:
     out = {}
-    cls = get_backend("mujoco")
+    cls = get_backend(sys.argv[2] if len(sys.argv) > 2 else "mujoco")
     for label, name, s0, out_dt, settings in CASES:
         sc = load_scenario(bundled_path(f"{name}.toml"))
         sc = dataclasses.replace(sc, sweep=None).replace_value("start.s0", s0)
