@@ -26,7 +26,7 @@ from pushpose.conformance import check_backend  # noqa: E402
 from pushpose.engines.bullet import SETTINGS, BulletSimulator, build_world, gauss_support  # noqa: E402
 from pushpose.engines.bullet.stepping import PushRun  # noqa: E402
 from pushpose.engines.bullet.support import bullet_support, polar_support, radon_support  # noqa: E402
-from pushpose.errors import BackendError  # noqa: E402
+from pushpose.errors import ScenarioError  # noqa: E402
 from pushpose.geometry import DiscFinger, EllipseShape, PolygonShape  # noqa: E402
 from pushpose.registry import make_backend  # noqa: E402
 from pushpose.scenario import load_scenario  # noqa: E402
@@ -260,12 +260,26 @@ def test_feet_beyond_one_multibody_build_every_joint_and_carry_their_weight():
         bm.close()
 
 
-def test_too_many_feet_is_a_one_line_error():
-    sc = dataclasses.replace(_fig5(0.1), motion=(dataclasses.replace(_fig5(0.1).motion[0], duration=0.02),))
-    with pytest.raises(BackendError, match="support_points"):  # 2800 feet: 69 multibodies
-        BulletSimulator(support_points=3000).run(sc)
-    with pytest.raises(BackendError, match="foot_mass"):  # 175 feet of 1 g outweigh 0.1 kg
-        BulletSimulator(support_points=200).run(sc)
+def test_feet_that_cannot_be_built_are_a_scenario_error_naming_the_setting():
+    sc = _fig5(0.1)
+    with pytest.raises(ScenarioError, match=r"backends\.bullet\.support_points: .*69 multibodies"):
+        BulletSimulator(support_points=3000).run(sc)  # 2800 feet
+    with pytest.raises(ScenarioError, match=r"backends\.bullet\.foot_mass: .*below 0\.000571 kg"):
+        BulletSimulator(support_points=200).run(sc)  # 175 feet of 1 g outweigh 0.1 kg
+    assert BulletSimulator(support_points=200, foot_mass=5e-4).unsupported(sc) is None
+
+
+def test_simulate_with_feet_heavier_than_the_object_exits_2_naming_file_and_key(tmp_path, capsys):
+    from pushpose.cli import main
+
+    text = (SCENARIOS / "figure5-triangle.toml").read_text() + "\n[backends.bullet]\nfoot_mass = 0.5\n"
+    scenario = tmp_path / "heavy-feet.toml"
+    scenario.write_text(text)
+    out = tmp_path / "out.csv"
+    code = main(["simulate", str(scenario), "--backend", "bullet", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and not out.exists()
+    assert len(err) == 1 and "heavy-feet.toml" in err[0] and "backends.bullet.foot_mass" in err[0], err
 
 
 def test_check_backend_passes():

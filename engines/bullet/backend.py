@@ -7,10 +7,12 @@ from typing import Any
 
 from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
 from pushpose.geometry import DiscFinger, make_finger, make_object
+from pushpose.pressure import scenario_pressure
 from pushpose.scenario import Scenario
 from pushpose.trajectory import Trajectory
 
 from ._pybullet import pb
+from .layout import LayoutError, feet_layout
 from .settings import SETTINGS
 from .stepping import PushRun
 
@@ -77,6 +79,15 @@ class BulletSimulator(EngineSimulator):
                 f"backends.{self.name}.walls",
                 "walls = 'flat' needs the feet: the 'box' recipe stands its walls on the floor",
             )
+        if st["support"] != "box":  # settings whose feet cannot be built are bad input
+            obj = make_object(scenario.object, file=scenario.source)
+            pressure = scenario_pressure(scenario, obj)
+            try:
+                feet_layout(
+                    obj, None if pressure.kind == "uniform" else pressure, st, float(scenario.object.mass)
+                )
+            except LayoutError as e:
+                return (f"backends.{self.name}.{e.setting}", e.reason)
         return None
 
     @classmethod

@@ -48,8 +48,8 @@ from pushpose.geometry import DiscFinger, ObjectShape
 from pushpose.pressure import SupportPressure
 
 from ._pybullet import pb
-from .settings import BODY_Z, FLAT_HALF, MAX_BODIES, MAX_LINKS, SUPPORT_RADIUS, TINY_MASS, WALL_HALF
-from .support import bullet_support
+from .layout import LayoutError, feet_layout, feet_per_body
+from .settings import BODY_Z, FLAT_HALF, SUPPORT_RADIUS, TINY_MASS, WALL_HALF
 
 __all__ = ["BulletModel", "FeetBody", "build_world", "feet_per_body", "walls_kind"]
 
@@ -216,49 +216,16 @@ def _box(cid, shape, settings, mass, plane_mu, pressure, floor) -> BulletModel:
     return BulletModel(cid, "box", body, -1, -1, floor, pts, np.ones(1))
 
 
-def feet_per_body(support: str) -> int:
-    """Most feet one multibody carries: its 3 planar links plus 3 ("feet") or 1 link per foot
-    within :data:`~.settings.MAX_LINKS`."""
-    return (MAX_LINKS - 3) // (3 if support == "feet" else 1)
-
-
 def _feet(cid, shape, settings, mass, plane_mu, g, pressure, floor, support) -> BulletModel:
-    points, weights = bullet_support(
-        shape, pressure, int(settings["support_points"]), str(settings["quadrature"])
-    )
-    n = len(weights)
-    cap = feet_per_body(support)
-    n_bodies = -(-n // cap)
-    if n_bodies > MAX_BODIES:
-        raise BackendError(
-            f"{n} support points need {n_bodies} multibodies of at most {cap} feet, more than "
-            f"{MAX_BODIES}; lower support_points",
-            kind="numerical",
-        )
-    groups = np.array_split(np.arange(n), n_bodies)
-    com = np.zeros(2) if pressure is None else np.asarray(pressure.com, dtype=float)
-    gyr = shape.gyration_sq if pressure is None else pressure.gyration_sq
-    if support == "feet":
-        mf = np.minimum(float(settings["foot_mass"]), mass * weights)
-        chain = 2 * TINY_MASS
-    else:
-        mf = mass * weights * (1.0 - 1e-3)  # the object link keeps a little mass
-        chain = 0.0
+    try:
+        lay = feet_layout(shape, pressure, settings, mass)
+    except LayoutError as e:  # the backend refuses these settings before it builds
+        raise BackendError(e.reason, kind="numerical") from None
+    points, weights, groups, mf = lay.points, lay.weights, lay.groups, lay.foot_masses
+    m_obj, c_obj, izz, n = lay.m_obj, lay.c_obj, lay.izz, len(lay.weights)
     half = FLAT_HALF if walls_kind(settings) == "flat" else WALL_HALF
     walls = _walls_shape(cid, shape, half, int(settings["ellipse_sides"]))
     sphere = pb.createCollisionShape(pb.GEOM_SPHERE, radius=SUPPORT_RADIUS, physicsClientId=cid)
-    m_feet = mf + chain
-    m_chains = 2 * n_bodies * TINY_MASS  # every body's x and y links
-    m_obj = mass - m_chains - float(m_feet.sum())
-    c_obj = (mass * com - m_feet @ points) / m_obj  # the object link's centre of mass
-    d = points - com
-    izz = mass * gyr - float(m_feet @ (d * d).sum(1)) - m_obj * float((c_obj - com) @ (c_obj - com))
-    if m_obj <= 0 or izz <= 0:
-        raise BackendError(
-            f"the {n} feet carry more mass or inertia than the object; lower foot_mass "
-            f"(below {mass / n:.3g} kg) or support_points",
-            kind="numerical",
-        )
     # each body's hinge link carries the object's rest in proportion to its feet: a light
     # hinge between feet and gear would leave the solver a chain of light links
     parts = []
