@@ -17,9 +17,11 @@ analytic backend (exact uniform-pressure Coulomb friction):
   (``traj.meta["support_points"]``).
 
 A failed push (:class:`~pushpose.errors.BackendError`) is a row with ``status = "failed"``
-and its kind and message, never an exception. The base configuration is each engine's
-defaults, except that pymunk ``pivots`` uses N = 256 (its cost grows with N and its error
-does not depend on N).
+and its kind and message, never an exception; a configuration the backend refuses to build
+(its ``unsupported`` reason, e.g. Bullet feet heavier than the object) is a row with
+``status = "unsupported"`` and the reason, counted with the failed ones. The base
+configuration is each engine's defaults, except that pymunk ``pivots`` uses N = 256 (its
+cost grows with N and its error does not depend on N).
 
 Output, each file written atomically: ``convergence.csv`` (one row per push and sweep),
 ``convergence.md`` (the table of worst-over-samples errors and mean wall time per
@@ -222,8 +224,14 @@ def push(backend: str, settings: dict[str, Any], sc: Scenario) -> tuple[pd.DataF
         "wall_time_s": math.nan,
         "penetration_max_m": math.nan,
     }
+    sim = pushpose.make_backend(backend, **settings)
+    reason = sim.unsupported(sc)
+    if reason:  # settings the backend refuses to build (e.g. feet outweighing the object)
+        key, why = reason if isinstance(reason, tuple) else (f"backends.{backend}", reason)
+        row.update(status="unsupported", failure=f"not built: {key}: {why}")
+        return None, row
     try:
-        traj = pushpose.make_backend(backend, **settings).run(sc)
+        traj = sim.run(sc)
     except BackendError as exc:
         where = f" at t = {exc.t:.4g} s" if exc.t is not None else ""
         row.update(status="failed", failure=f"{exc.kind}{where}: {exc}")

@@ -137,6 +137,29 @@ def test_failure_is_recorded_not_raised(tmp_path, monkeypatch):
     assert "1/1: unstable" in (tmp_path / "convergence.md").read_text(encoding="utf-8")
 
 
+def test_settings_the_backend_refuses_are_rows_not_a_crash(tmp_path):
+    # 200 asked Bullet feet of its default 1 g (175 on the triangle) would outweigh the
+    # 0.1 kg object: the backend refuses to build them, and the study records that row
+    pytest.importorskip("pybullet")
+    df = run_study(
+        tmp_path,
+        engines=("bullet",),
+        recipes=("feet",),
+        samples=(0.08,),
+        n_values=(200,),
+        dt_values=(2e-3,),
+        scenario=_short(0.1),
+        progress=False,
+    )
+    refused = df[df["sweep"] == "N"]
+    assert list(refused["status"]) == ["unsupported"]
+    assert refused["failure"].iloc[0].startswith("not built: backends.bullet.foot_mass: the 175 feet")
+    assert df.loc[df["sweep"] == "dt", "status"].eq("ok").all()
+    assert "1/1: not built: backends.bullet.foot_mass" in (tmp_path / "convergence.md").read_text(
+        encoding="utf-8"
+    )
+
+
 @pytest.mark.parametrize(
     "kwargs,match",
     [
