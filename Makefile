@@ -21,12 +21,15 @@ demo: $(STAMP)
 	$(BIN)/pushpose run scenarios/figure5-triangle.toml --backend pymunk --backend mujoco --backend bullet --backend drake --out reports/figure5
 
 # the fast suite (CI runs it); tests marked `slow` (long engine runs, the full report, the
-# every-backend fuzz) run only in `make test-all`
+# every-backend fuzz) run only in `make test-all`. Two pytest-xdist workers, each taking
+# whole test files (so a module's fixtures are built once); PYTEST_WORKERS=0 runs serially
+PYTEST_WORKERS ?= 2
+PYTEST_PAR := $(if $(filter 0,$(PYTEST_WORKERS)),,-n $(PYTEST_WORKERS) --dist loadfile)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" $(PYTEST_PAR)
 
 test-all: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(PYTEST_PAR)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
