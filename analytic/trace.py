@@ -49,7 +49,7 @@ from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.sensing import POSE_TOLERANCE_DEG, POSE_TOLERANCE_M, pose_distance
 from pushpose.analytic.table import SenseTable, table_for
 from pushpose.analytic.trace_frontier import FRONTIER_SCREEN, MAX_FRONTIERS, bracket_frontier, frontier_pairs
-from pushpose.analytic.trace_polish import polish_joint
+from pushpose.analytic.trace_polish import FD_STEP_SCAN, polish_joint
 from pushpose.errors import ScenarioError
 from pushpose.geometry import PolygonShape
 from pushpose.scenario import Scenario
@@ -82,8 +82,6 @@ RECHECK_MARGIN = 10.0
 MAX_RECHECK = 6
 #: the step (m) of the central difference for du/ds0 on direct pushes
 FD_STEP = 2e-6
-#: half-width (m) of the scan of :func:`_refine_direct` (about the table's s0 spacing)
-FD_STEP_SCAN = 3e-4
 
 
 @dataclass(frozen=True)

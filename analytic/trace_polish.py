@@ -11,7 +11,10 @@ minimises the whitened residuals (u(s0, p) - u_read) / sigma with
 damping, that honours the bounds of the polygon edge and of the range of p), the Jacobian by
 central differences on direct pushes (one-sided at a bound). A start whose push loses
 contact before the last reading cannot explain the trace; inside the search such a point
-gets residuals of :data:`LOST_RESIDUAL` per reading, so the trust region steps back.
+gets residuals of :data:`LOST_RESIDUAL` per reading, so the trust region steps back; a
+start that loses contact (the tables, interpolating near a loss of contact, can put an
+optimum just outside the starts that keep contact) is first moved to the best start that
+keeps contact within 2 :data:`FD_STEP_SCAN` of it in s0.
 
 Used by the joint sensing (:func:`pushpose.analytic.trace.sense_trace_joint`) on each
 optimum and by the study's ideal observer over (s0, mu) on each of its grid optima.
@@ -29,12 +32,15 @@ from pushpose.analytic.batch import push_many
 from pushpose.analytic.model import PushModel, build_model
 from pushpose.scenario import Scenario
 
-__all__ = ["LOST_RESIDUAL", "JointFit", "polish_joint"]
+__all__ = ["FD_STEP_SCAN", "LOST_RESIDUAL", "JointFit", "polish_joint"]
 
 #: the whitened residual (in sigma) of each reading of a push that loses contact
 LOST_RESIDUAL = 1e3
 #: central-difference steps: s0 (m) and the coefficient p
 FD_STEP_S = 2e-6
+#: half-width (m) of the scan of a start whose push loses contact (about the tables' s0
+#: spacing); the s0-only refinement (``trace._refine_direct``) scans the same basin
+FD_STEP_SCAN = 3e-4
 FD_STEP_P = 1e-5
 #: least_squares' limit on residual evaluations per polish
 MAX_EVALS = 60
@@ -100,7 +106,18 @@ def polish_joint(
     x0 = np.clip(np.array([s0, p], dtype=float), lo, hi)
     u0 = pushes.u(np.array([x0[0]]), float(x0[1]))[0]
     if not np.all(np.isfinite(u0)):
-        return JointFit(float(x0[0]), float(x0[1]), math.inf, None, None, pushes.count)
+        # the tables, interpolating near a loss of contact, can put an optimum just outside
+        # the starts that keep contact: scan the basin [s0 - 2 h, s0 + 2 h] (h =
+        # FD_STEP_SCAN) at p on pushes, as the s0-only refinement does, and polish from the
+        # best start that keeps contact
+        xs = np.linspace(max(lo[0], x0[0] - 2 * FD_STEP_SCAN), min(hi[0], x0[0] + 2 * FD_STEP_SCAN), 17)
+        Us = pushes.u(xs, float(x0[1]))
+        keep = np.all(np.isfinite(Us), axis=1)
+        if not keep.any():
+            return JointFit(float(x0[0]), float(x0[1]), math.inf, None, None, pushes.count)
+        rs = np.where(keep, np.sum((np.where(keep[:, None], Us, 0.0) - u_read) ** 2, axis=1), np.inf)
+        best = int(np.argmin(rs))
+        x0, u0 = np.array([xs[best], x0[1]]), Us[best]
 
     def resid(x: np.ndarray) -> np.ndarray:
         u = pushes.u(np.array([x[0]]), float(x[1]))[0]

@@ -89,3 +89,26 @@ def test_polish_stays_inside_its_bounds(trace):
     S = np.linspace(fit.s0 - 4e-4, fit.s0 + 4e-4, 81)
     C = _chi2(base, S, 0.30, tr, u_read, sigma)
     assert fit.rss / sigma**2 <= np.nanmin(C) + 1e-9
+
+
+def test_a_start_that_loses_contact_is_moved_to_one_that_keeps_it():
+    """A table optimum can sit just outside the starts that keep contact to the last
+    reading (the tables interpolate near a loss of contact; bullet@best's mu study met one,
+    reports/trace/mu_bullet_best_none.txt). On the Figure 5 triangle at mu = 0.4 the push
+    keeps contact through t = 1 s from s0 >= 0.24355 m and loses it before from 0.2435 m
+    down. Noise-free readings from s0 = 0.2437 m: from the start 0.2433 m, whose push loses
+    contact, the polish scans the basin and ends at the truth (RSS at the integrator's level)."""
+    base = replace(bundled("figure5-triangle"), sweep=None)
+    times = output_times(base)
+    model = build_model(base.replace_value("plane.mu", 0.4))
+    truth, start = 0.2437, 0.2433
+    grid = np.concatenate([[0.0], times])
+    U = push_many(model, np.array([truth, start]), grid).u[:, 1:]
+    assert np.all(np.isfinite(U[0])) and not np.all(np.isfinite(U[1]))  # the case is exercised
+    pid = int(np.searchsorted(model.shape.S, truth) - 1)
+    sigma = math.radians(0.05)
+    fit = polish_joint(
+        base, "plane.mu", times, U[0], sigma, start, 0.4, _piece_bounds(model, pid), (0.2, 0.4)
+    )
+    assert fit.rss / sigma**2 < 1e-4
+    assert fit.s0 == pytest.approx(truth, abs=1e-6) and fit.p == pytest.approx(0.4, abs=1e-4)
