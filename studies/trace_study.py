@@ -43,15 +43,15 @@ with the engine's own noise draws so that recipes are compared on the same noise
 from __future__ import annotations
 
 import argparse
-import hashlib
 import itertools
 import json
 import math
+import re
 import sys
 import time
 import zlib
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +71,7 @@ from pushpose.analytic.trace import (
 )
 from pushpose.analytic.trace_polish import polish_joint
 from pushpose.atomic import atomic_write, atomic_write_bytes, atomic_write_text, output_folder
+from pushpose.errors import ScenarioError
 from pushpose.geometry import PolygonShape
 from pushpose.scenario import Scenario
 
@@ -195,7 +196,6 @@ def backend_spec(spec: str) -> tuple[str, dict[str, Any]]:
     """``ENGINE`` or ``ENGINE@RECIPE`` (a recipe of the engine's ``scorecard_recipes``, e.g.
     ``mujoco@best``) -> (engine name, constructor settings). Unknown recipe: ScenarioError
     naming the known ones (key ``--backend``)."""
-    from pushpose.errors import ScenarioError
     from pushpose.studies.scorecard import recipes_for
 
     name, _, recipe = spec.partition("@")
@@ -211,25 +211,21 @@ def backend_spec(spec: str) -> tuple[str, dict[str, Any]]:
 
 def engine_trace(sample: Scenario, backend: str, cache: Path) -> Trace:
     """The trace of ``sample`` on ``backend`` (deg; ``ENGINE`` or ``ENGINE@RECIPE``,
-    :func:`backend_spec`), cached in ``cache`` under a hash of the sample, the engine and
-    its settings."""
-    import pushpose
+    :func:`backend_spec`), cached in ``cache`` under the job layer's fingerprint: the
+    package's source hash, the engine's name and version, its effective settings and the
+    sample (:func:`pushpose.fingerprint.fingerprint`)."""
     from pushpose.errors import BackendError
+    from pushpose.fingerprint import engine_identity, fingerprint, scenario_identity
     from pushpose.registry import make_backend
 
     engine, overrides = backend_spec(backend)
     be = make_backend(engine, **overrides)
-    key = hashlib.sha256(
-        repr(
-            (
-                1,
-                pushpose.__version__,
-                asdict(sample) | {"source": None},
-                engine,
-                sorted(be.settings_for(sample).items()),
-            )
-        ).encode()
-    ).hexdigest()[:16]
+    key = fingerprint(
+        "trace_study.engine_trace",
+        engine=engine_identity(engine),
+        settings=be.settings_for(sample),
+        sample=scenario_identity(sample),
+    )[:16]
     path = cache / engine / f"{sample.name}-{sample.start.s0:.6f}-{key}.npz"
     if path.exists():
         with np.load(path) as z:
@@ -416,7 +412,6 @@ def _outcome(status: str, poses: list, truth, symmetry: int) -> tuple[str, bool]
 
 def _three_contact(sc: Scenario, tr: Trace, u_noisy: np.ndarray, sigma: float, table, truth, sym):
     from pushpose.analytic.table import sense_with_table
-    from pushpose.errors import ScenarioError
     from pushpose.studies.experiment import noise_tolerance_deg
 
     T = sc.duration
@@ -786,7 +781,6 @@ def run_trace_study(
     (analytic data) is kept too unless ``analytic`` is among ``backends``. The earlier run
     must have had the same ``reps``, ``samples``, sigmas and scenarios (ScenarioError, key
     ``--merge``, otherwise), so that its rows are comparable."""
-    from pushpose.errors import ScenarioError
 
     commit = _commit()  # before any results file is written
     skipped: dict[str, str] = {}
@@ -875,7 +869,6 @@ def _previous_run(
     were recorded is one source: its command, commit, backends and wall time). None when
     ``out`` has no sweeps.csv. ScenarioError (key ``--merge``) when that run's reps,
     samples, sigmas or scenarios differ from this one's."""
-    from pushpose.errors import ScenarioError
 
     sweeps = out / "sweeps.csv"
     if not sweeps.exists():
@@ -1159,6 +1152,47 @@ FRICTION_STUDIES = {
 }
 
 
+#: the ideal observer's columns of a friction study's rows (``--reuse-ideal`` keeps them)
+IDEAL_COLUMNS = ("ideal_outcome", "ideal_true_found", "ideal_mu", "ideal_s0", "ideal_ll", "ideal_gain")
+
+
+def _kept_ideal(path: Path) -> pd.DataFrame:
+    """The rows of an earlier friction study's ``path`` whose ideal columns are reused; a
+    file from before ``ideal_commit`` was a column gets its summary's commit."""
+    if not path.exists():
+        raise ScenarioError(
+            "no earlier run to reuse the ideal observer of", file=str(path), key="--reuse-ideal"
+        )
+    df = pd.read_csv(path)
+    if "ideal_commit" not in df:
+        head = path.with_name(path.stem + "_summary.md").read_text(encoding="utf-8")
+        found = re.search(r"at commit `([0-9a-f]+)`", head)
+        if not found:
+            raise ScenarioError("cannot tell which commit computed it", file=str(path), key="--reuse-ideal")
+        df["ideal_commit"] = found.group(1)
+    return df
+
+
+def _kept_row(kept: pd.DataFrame, row: dict[str, Any]) -> dict[str, Any]:
+    """The ideal columns of ``row``'s trace in ``kept`` (same backend, sigma, noise draw, s0
+    and coefficient, the CSV's 9 digits)."""
+    hit = kept[
+        (kept["backend"] == row["backend"])
+        & (kept["sigma_deg"] == row["sigma_deg"])
+        & (kept["rep"] == row["rep"])
+        & np.isclose(kept["s0"], row["s0"], rtol=0, atol=1e-8)
+        & np.isclose(kept["mu"], row["mu"], rtol=0, atol=1e-8)
+    ]
+    if len(hit) != 1:
+        raise ScenarioError(
+            f"{len(hit)} earlier rows match {row['backend']} s0 = {row['s0']:.6f} m, "
+            f"sigma {row['sigma_deg']:g}, draw {row['rep']}: not the same run",
+            key="--reuse-ideal",
+        )
+    r = hit.iloc[0]
+    return {c: r[c] for c in (*IDEAL_COLUMNS, "ideal_commit")}
+
+
 def run_mu_study(
     out_dir: str | Path = "reports/trace",
     *,
@@ -1172,6 +1206,7 @@ def run_mu_study(
     ideal_step: float | None = None,
     ideal_spacing: float = IDEAL_JOINT_SPACING_M,
     cache: str | Path | None = None,
+    reuse_ideal: bool = False,
 ) -> pd.DataFrame:
     """Friction unknown (``name``: ``mu`` the support's, on the Figure 5 triangle, or
     ``contact.mu`` the finger's, on its finger-friction variant; :data:`FRICTION_STUDIES`)
@@ -1181,7 +1216,10 @@ def run_mu_study(
     With engine ``backends`` the traces are
     the engines' pushes at the drawn coefficient (cached in ``cache``, default OUT/pushes),
     and the files are STEM_BACKEND[_BACKEND].csv / _summary.md. Writes STEM.csv and
-    STEM_summary.md."""
+    STEM_summary.md. With ``reuse_ideal`` the trace sensing is run again but the ideal
+    observer is not: its columns (and ``ideal_commit``, the commit that computed them) are
+    taken from the existing STEM.csv, whose rows must be this run's (ScenarioError, key
+    ``--reuse-ideal``, otherwise)."""
     from pushpose.analytic.trace import param_tables, sense_trace_joint
 
     commit = _commit()  # before any results file is written
@@ -1201,10 +1239,22 @@ def run_mu_study(
     values = [values[i] for i in np.round(np.linspace(0, len(values) - 1, samples)).astype(int)]
     times = output_times(base)
     lo, hi = mu_range or rng_default
+    kept = None
+    if reuse_ideal:  # refused before any table is built
+        kept = _kept_ideal(out / f"{stem}.csv")
+        plan = {(b, float(sg), r) for b in backends for sg in sigmas for r in range(reps)}
+        have = set(zip(kept["backend"], kept["sigma_deg"].astype(float), kept["rep"], strict=True))
+        if have != plan or len(kept) != len(plan) * len(values):
+            raise ScenarioError(
+                f"{stem}.csv holds other backends, sigmas, noise draws or starts than this run",
+                file=str(out / f"{stem}.csv"),
+                key="--reuse-ideal",
+            )
     tables = param_tables(base, key, lo, hi)
-    ideal = IdealObserverJoint(
-        base, key, np.round(np.arange(lo, hi + 1e-9, step), 10), times, spacing=ideal_spacing
-    )
+    if kept is None:  # its grid of pushes is the study's largest cost
+        ideal = IdealObserverJoint(
+            base, key, np.round(np.arange(lo, hi + 1e-9, step), 10), times, spacing=ideal_spacing
+        )
     rng = np.random.default_rng(seed)
     mus = rng.uniform(lo, hi, len(values))
     rows = []
@@ -1258,6 +1308,10 @@ def run_mu_study(
                 row["truth_ll"] = -0.5 * float(np.sum((ut - np.radians(u)) ** 2)) / sig**2 - len(
                     u
                 ) * math.log(sig * math.sqrt(2 * math.pi))
+                if kept is not None:
+                    row.update(_kept_row(kept, row))
+                    rows.append(row)
+                    continue
                 obs = ideal.observe(u, sigma)
                 row["ideal_outcome"], row["ideal_true_found"] = _outcome(
                     obs["status"], obs["candidates"], truth, 1
@@ -1266,8 +1320,13 @@ def run_mu_study(
                 row["ideal_s0"] = obs["s0"][0] if obs["s0"] else math.nan
                 row["ideal_ll"] = obs.get("ll_best", math.nan)
                 row["ideal_gain"] = obs["gain"]
+                row["ideal_commit"] = commit
                 rows.append(row)
     df = pd.DataFrame(rows)
+    if kept is not None and len(df) != len(kept):
+        raise ScenarioError(
+            f"{stem}.csv has {len(kept)} rows, this run {len(df)}: not the same run", key="--reuse-ideal"
+        )
     atomic_write_text(out / f"{stem}.csv", df.to_csv(index=False, float_format="%.9g"))
     cmd = " ".join(
         [
@@ -1275,9 +1334,11 @@ def run_mu_study(
             *(f"--backend {b}" for b in backends if engines),
             f"--samples {samples} --reps {reps} --ideal-step {step:g}",
             *([f"--ideal-spacing {ideal_spacing:g}"] if ideal_spacing != IDEAL_JOINT_SPACING_M else []),
+            *(["--reuse-ideal"] if reuse_ideal else []),
             "--out reports/trace",
         ]
     )
+    ideal_from = ", ".join(f"`{c}`" for c in dict.fromkeys(df["ideal_commit"].astype(str)))
     lines = [
         f"# {title}: joint (s0, {name}) trace sensing",
         "",
@@ -1288,7 +1349,9 @@ def run_mu_study(
         f"{1e3 * ideal_spacing:g} mm, every grid optimum within {IDEAL_REFINE_MARGIN:g} "
         "(2 delta log L) of the best refined by a continuous "
         "maximisation of the exact likelihood (direct pushes), same tests. Largest rise in 2 log L the "
-        f"refinement gave a grid optimum: {df['ideal_gain'].max():.2f}.",
+        f"refinement gave a grid optimum: {df['ideal_gain'].max():.2f}. Its columns were computed at "
+        f"commit {ideal_from}"
+        + (" and reused by `--reuse-ideal` (the trace sensing ran again)." if reuse_ideal else "."),
         "",
         "| backend | sigma_deg | method | traces | success | ambiguous | wrong | none | success_all "
         "| wrong_all | ambiguous_true_found | success_where_ideal_success |",
@@ -1652,6 +1715,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--cache", default=None, help="engine push cache (default OUT/pushes)")
     p.add_argument(
+        "--reuse-ideal",
+        action="store_true",
+        help="mu, contact.mu: run the trace sensing again but take the ideal observer's columns from "
+        "the existing STEM.csv of the same run",
+    )
+    p.add_argument(
         "--part",
         choices=["sweeps", "mu", "contact.mu", "frontier", "mismatch", "summary"],
         default="sweeps",
@@ -1686,16 +1755,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if args.part in FRICTION_STUDIES:
         backends = args.backends or ["analytic"]
-        df = run_mu_study(
-            args.out,
-            name=args.part,
-            reps=args.reps or 2,
-            samples=args.samples,
-            backends=backends,
-            ideal_step=args.ideal_step,
-            ideal_spacing=args.ideal_spacing,
-            cache=args.cache,
-        )
+        try:
+            df = run_mu_study(
+                args.out,
+                name=args.part,
+                reps=args.reps or 2,
+                samples=args.samples,
+                backends=backends,
+                ideal_step=args.ideal_step,
+                ideal_spacing=args.ideal_spacing,
+                cache=args.cache,
+                reuse_ideal=args.reuse_ideal,
+            )
+        except ScenarioError as exc:
+            print(f"error: {exc}".splitlines()[0], file=sys.stderr)
+            return 2
         stem = FRICTION_STUDIES[args.part][5]
         if backends != ["analytic"]:
             stem = "_".join([stem, *backends])

@@ -251,3 +251,40 @@ def test_mismatch_tail_counts_the_starts_above_the_floor():
             "wrong_from_above": 2,
         }
     ]
+
+
+def test_the_friction_study_reuses_its_ideal_observer_only_on_the_same_run(
+    tmp_path, monkeypatch, shared_tables
+):
+    """``--reuse-ideal`` runs the joint trace sensing again and takes the ideal observer's
+    columns (and the commit that computed them) from the earlier CSV of the same run: on
+    unchanged code every column but the timing equals the first run's; a run with other
+    noise draws is refused (exit 2) and leaves the earlier files as they were."""
+    from pushpose.studies.trace_study import run_mu_study
+
+    monkeypatch.setenv("PUSHPOSE_CACHE", str(shared_tables))  # the triangle's mu tables, built once
+    # mu in [0.30, 0.34]: the fewest tables (4), ideal observer on 3 mu values x 0.5 mm
+    kw = dict(samples=2, reps=1, sigmas=(1.0,), mu_range=(0.30, 0.34), ideal_step=0.02, ideal_spacing=5e-4)
+    first = run_mu_study(tmp_path, **kw)
+    assert set(first["ideal_outcome"]) <= {"success", "ambiguous", "wrong", "none"} and len(first) == 2
+    again = run_mu_study(tmp_path, reuse_ideal=True, **kw)
+    pd.testing.assert_frame_equal(first.drop(columns="trace_s"), again.drop(columns="trace_s"))
+    summary = (tmp_path / "mu_summary.md").read_text(encoding="utf-8")
+    assert f"computed at commit `{first['ideal_commit'].iloc[0]}` and reused by `--reuse-ideal`" in summary
+    before = (tmp_path / "mu.csv").read_bytes()
+    code = main(
+        [
+            "--part",
+            "mu",
+            "--samples",
+            "2",
+            "--reps",
+            "2",
+            "--ideal-step",
+            "0.05",
+            "--reuse-ideal",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 2 and (tmp_path / "mu.csv").read_bytes() == before
