@@ -680,6 +680,8 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError("no such scenario file", file=source) from None
     except OSError as exc:
         raise ScenarioError(f"cannot read: {exc.strerror}", file=source) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"not UTF-8 text (byte {exc.start}): a scenario is a TOML file", file=source) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
