@@ -23,8 +23,10 @@ from pushpose.simulator import PushSimulator, Setting
 from pushpose.trajectory import Trajectory
 
 __all__ = [
+    "MAX_ITERATIONS",
     "MAX_PENETRATION",
     "MAX_SPEED",
+    "MAX_SUPPORT_POINTS",
     "REFERENCE_CHECK",
     "REFERENCE_GRACE_S",
     "VERTEX_TOLERANCE",
@@ -33,6 +35,16 @@ __all__ = [
     "speed_limit",
     "substeps",
 ]
+
+#: The most support points a ``support_points`` setting may request; more is refused at load
+#: (exit 2). 24 times the most any study uses (4096, pymunk's convergence sweep): a bound
+#: against a typo, which would otherwise build arrays that do not fit in memory.
+MAX_SUPPORT_POINTS = 100_000
+
+#: The most solver iterations an ``iterations`` setting may ask for: the engines hold it in a
+#: C int (pymunk's ``Space.iterations``, MuJoCo's ``opt.iterations``, Bullet's
+#: ``numSolverIterations``); a larger value overflowed (pymunk: OverflowError).
+MAX_ITERATIONS = 2**31 - 1
 
 #: An engine may lose contact this long before the analytic model does, s.
 REFERENCE_GRACE_S = 0.02

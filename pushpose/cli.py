@@ -101,6 +101,13 @@ def _check_writable_file(path: Path, key: str = "--out") -> None:
     os.unlink(probe)
 
 
+def _check_folder(path: Path, key: str = "--out") -> None:
+    """Refuse an output folder that is an existing file (before anything is printed or run;
+    the study creates the folder itself)."""
+    if path.exists() and not path.is_dir():
+        raise ScenarioError("is a file: give a folder", file=str(path), key=key)
+
+
 def _check_scheduler(address: str, timeout_s: float = 3.0) -> None:
     """Fail fast (ScenarioError naming --scheduler) when nothing listens at a Dask scheduler
     address ``[tcp://]HOST:PORT``; Dask itself would retry for 30 s before failing."""
@@ -232,6 +239,10 @@ def _cmd_regress(args: argparse.Namespace) -> int:
         _check_writable_file(Path(args.junit), key="--junit")
     if args.update_baseline:
         _check_writable_file(Path(args.baseline), key="--baseline")
+    elif args.baseline:
+        from pushpose.studies.regress import read_baseline
+
+        read_baseline(Path(args.baseline))  # a bad baseline is refused before any push
     not_gated = {}
     if args.not_gated:
         from pushpose.studies.not_gated import load_not_gated
@@ -322,6 +333,9 @@ def _cmd_sense(args: argparse.Namespace) -> int:
         return _sense_trace_cli(scenario, args)
     if not args.contact:
         raise ScenarioError("give --contact T:U (repeat) or --trace FILE.csv", key="--contact")
+    for flag, value in (("--sigma", args.sigma), ("--estimate", args.estimate)):
+        if value is not None:  # would be ignored: the contacts are sensed with --tolerance
+            raise ScenarioError("works with --trace FILE.csv only, not with --contact", key=flag)
     contacts = [_parse_contact(c) for c in args.contact]
     fn = sense_with_table if args.table else sense
     result = fn(scenario, contacts, tolerance=args.tolerance)
@@ -346,6 +360,8 @@ def _sense_trace_cli(scenario, args: argparse.Namespace) -> int:
 
     if args.contact:
         raise ScenarioError("give either --contact or --trace, not both", key="--trace")
+    if args.tolerance is not None:  # would be ignored: a trace is weighed by --sigma
+        raise ScenarioError("works with --contact only; a trace's noise is --sigma", key="--tolerance")
     t, u = read_trace_csv(args.trace)
     sigma = 0.5 if args.sigma is None else args.sigma
     if args.estimate:
@@ -384,6 +400,7 @@ def _cmd_table1(args: argparse.Namespace) -> int:
             if row not in ROWS:
                 raise ScenarioError(f"unknown Table 1 row {row!r} (known: {', '.join(ROWS)})", key="--tests")
             counts[row] = int(n)
+    _check_folder(Path(args.out))
     if not args.quiet:
         where = f"the Dask scheduler at {args.scheduler}" if args.scheduler else "local worker processes"
         print(f"table1: starting {where}", file=sys.stderr)

@@ -502,7 +502,7 @@ def validate_geometry(scenario, key_hint: str | None = None) -> None:
         )
     acc = np.asarray(scenario.motion[0].acceleration)
     push = float(acc @ finger.normal(u0))
-    if push <= 1e-12 * max(1.0, float(np.linalg.norm(acc))):
+    if push <= 1e-12 * max(1.0, math.hypot(*acc)):  # hypot: no overflow warning at 1e300
         key = "motion.segments[0].acceleration" if len(scenario.motion) > 1 else "motion.acceleration"
         raise ScenarioError(
             "the finger's initial acceleration does not press into the object at u0 "

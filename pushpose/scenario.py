@@ -397,7 +397,8 @@ def _parse_finger(r: _Reader, data: dict[str, Any]) -> FingerSpec:
 def _parse_pressure(r: _Reader, data: dict[str, Any]) -> PressureSpec:
     where = "plane.pressure"
     if "kind" not in data:
-        if data:
+        if data:  # an unknown key is named first: it may be a misspelt kind
+            r.check_keys(data, where, {"kind", "gradient", "points", "weights", "torsion_radius"})
             raise r.fail(f"{where}.kind", "missing required value ('uniform', 'linear' or 'points')")
         return PressureSpec()
     kind = r.string(data, where, "kind", ("uniform", "linear", "points"))
@@ -681,7 +682,9 @@ def load_scenario(path: str | Path) -> Scenario:
     except OSError as exc:
         raise ScenarioError(f"cannot read: {exc.strerror}", file=source) from None
     except UnicodeDecodeError as exc:
-        raise ScenarioError(f"not UTF-8 text (byte {exc.start}): a scenario is a TOML file", file=source) from None
+        raise ScenarioError(
+            f"not UTF-8 text (byte {exc.start}): a scenario is a TOML file", file=source
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

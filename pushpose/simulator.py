@@ -42,7 +42,8 @@ __all__ = ["PushSimulator", "Setting"]
 class Setting:
     """A backend tunable: its ``default``, ``unit`` (``""`` if none) and a one-line ``doc``.
 
-    ``choices`` restricts strings; ``minimum`` bounds numbers from below (inclusive).
+    ``choices`` restricts strings; ``minimum`` bounds numbers from below and ``maximum``
+    from above (both inclusive).
     """
 
     name: str
@@ -51,6 +52,7 @@ class Setting:
     doc: str
     choices: tuple[Any, ...] | None = None
     minimum: float | None = None
+    maximum: float | None = None
 
     def coerce(self, value: Any, *, where: str, file: str | None) -> Any:
         """Check ``value`` against this setting's type and bounds; return it, typed."""
@@ -68,6 +70,8 @@ class Setting:
                 raise ScenarioError(f"must be finite, got {value!r}", file=file, key=where)
             if self.minimum is not None and value < self.minimum:
                 raise ScenarioError(f"must be >= {self.minimum:g}, got {value!r}", file=file, key=where)
+            if self.maximum is not None and value > self.maximum:
+                raise ScenarioError(f"must be <= {self.maximum:g}, got {value!r}", file=file, key=where)
             return kind(value)
         if kind is str:
             if not isinstance(value, str):

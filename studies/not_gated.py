@@ -40,9 +40,12 @@ class NotGated:
 def load_not_gated(path: Path) -> dict[tuple[str, str], NotGated]:
     """The pairs listed in ``path``, keyed by (scenario, backend).
 
-    Bad input (unreadable file, a missing, unknown or empty key, a pair listed twice) is a
+    Bad input (unreadable file, a missing, unknown or empty key, a backend no registry knows,
+    a pair listed twice) is a
     :class:`~pushpose.errors.ScenarioError` naming the file and key.
     """
+    from pushpose.registry import backend_names
+
     file = str(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -70,6 +73,12 @@ def load_not_gated(path: Path) -> dict[tuple[str, str], NotGated]:
                 raise ScenarioError("missing or empty (a non-empty string)", file=file, key=f"{where}.{k}")
             if "\n" in v:
                 raise ScenarioError("must be one line", file=file, key=f"{where}.{k}")
+        if entry["backend"] not in backend_names():
+            raise ScenarioError(
+                f"unknown backend '{entry['backend']}' (known: {', '.join(backend_names())})",
+                file=file,
+                key=f"{where}.backend",
+            )
         pair = (entry["scenario"], entry["backend"])
         if pair in out:
             raise ScenarioError(f"{pair[0]} on {pair[1]} is listed twice", file=file, key=where)

@@ -52,6 +52,7 @@ __all__ = [
     "exempt_reason",
     "load_metrics",
     "not_gated_mask",
+    "read_baseline",
     "summary_lines",
     "write_junit",
 ]
@@ -372,21 +373,41 @@ def baseline_payload(metrics: pd.DataFrame, drift: float) -> dict:
     return {"format": 2, "drift": drift, "floors": BASELINE_FLOORS, "metrics": entries}
 
 
+def read_baseline(baseline: Path) -> dict[str, dict[str, float]]:
+    """The ``metrics`` of a baseline JSON file: sample key -> {metric: value}.
+
+    Refuses (ScenarioError naming the file, and the key where one is at fault) a missing or
+    unreadable file, and one whose ``metrics`` is not a table of tables of numbers, so the
+    gate says so before it runs anything."""
+    file = str(baseline)
+    try:
+        stored = json.loads(baseline.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError("no such baseline (record one with --update-baseline)", file=file) from None
+    except (OSError, ValueError) as exc:  # ValueError: not JSON, or not UTF-8
+        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+        raise ScenarioError(f"unreadable baseline: {reason}", file=file) from None
+    if not isinstance(stored, dict) or "metrics" not in stored:
+        raise ScenarioError("not a baseline: no 'metrics' table", file=file, key="metrics")
+    entries = stored["metrics"]
+    if not isinstance(entries, dict):
+        raise ScenarioError(f"must be a table, got {type(entries).__name__}", file=file, key="metrics")
+    for sample, values in entries.items():
+        if not isinstance(values, dict):
+            raise ScenarioError("must be a table of metrics", file=file, key=f"metrics.{sample}")
+        for m, v in values.items():
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ScenarioError(f"must be a number, got {v!r}", file=file, key=f"metrics.{sample}.{m}")
+    return entries
+
+
 def check_baseline(metrics: pd.DataFrame, baseline: Path, drift: float) -> tuple[list[Failure], list[str]]:
     """Metrics that grew beyond the baseline's allowance; notes for large improvements.
 
     A metric the baseline does not hold (recorded before the metric existed) is not
     compared; a sample it does not hold is new and is not compared either.
     """
-    try:
-        stored = json.loads(baseline.read_text())
-        entries = stored["metrics"]
-    except FileNotFoundError:
-        raise ScenarioError(
-            "no such baseline (record one with --update-baseline)", file=str(baseline)
-        ) from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ScenarioError(f"unreadable baseline: {exc}", file=str(baseline)) from None
+    entries = read_baseline(baseline)
     failures, notes = [], []
     for _, row in metrics.iterrows():
         old = entries.get(_key(row))

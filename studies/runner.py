@@ -222,8 +222,8 @@ def run_scenarios(
     if REFERENCE not in chosen:
         chosen.insert(0, REFERENCE)
     out = Path(out)
+    pushes, skipped = plan_jobs(scenarios, chosen, out)  # refuses bad input before ``out`` exists
     output_folder(out, "data/cache")
-    pushes, skipped = plan_jobs(scenarios, chosen, out)
     for name, backend, reason in skipped:
         if progress:
             print(f"skipping {backend} on {name}: {reason}", file=sys.stderr)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, VERTEX_TOLERANCE
+from pushpose.engines.common import MAX_ITERATIONS, MAX_PENETRATION, MAX_SPEED, VERTEX_TOLERANCE
 from pushpose.simulator import Setting
 
 __all__ = [
@@ -10,6 +10,7 @@ __all__ = [
     "FLAT_HALF",
     "MAX_BODIES",
     "MAX_LINKS",
+    "MAX_SUPPORT_POINTS",
     "SETTINGS",
     "SUPPORT_RADIUS",
     "TINY_MASS",
@@ -40,6 +41,11 @@ TINY_MASS = 1e-6
 MAX_LINKS = 128
 #: Most multibodies of feet one object may have (a bound on the build, not on accuracy).
 MAX_BODIES = 64
+#: The most support points a request may name: MAX_BODIES multibodies of at most
+#: MAX_LINKS - 3 feet ('feet_z', one link a foot; 'feet' fits a third as many, refused when
+#: the model is built). A larger request could build no model, and generating its points
+#: alone did not finish in 120 s (reports/audit/bad-input-before.txt).
+MAX_SUPPORT_POINTS = MAX_BODIES * (MAX_LINKS - 3)
 
 SETTINGS: tuple[Setting, ...] = (
     Setting("dt", 1e-3, "s", "time step (shortened so output times fall on steps)", minimum=1e-6),
@@ -63,6 +69,7 @@ SETTINGS: tuple[Setting, ...] = (
         "the feet go on several multibodies whose planar joints follow the object's by gear "
         "constraints)",
         minimum=1,
+        maximum=MAX_SUPPORT_POINTS,
     ),
     Setting(
         "quadrature",
@@ -95,7 +102,14 @@ SETTINGS: tuple[Setting, ...] = (
         minimum=0.0,
     ),
     Setting("foot_max_force", 100.0, "N", "force bound of the motors holding a foot's slides", minimum=0.0),
-    Setting("iterations", 50, "", "Bullet's solver iterations per step (numSolverIterations)", minimum=1),
+    Setting(
+        "iterations",
+        50,
+        "",
+        "Bullet's solver iterations per step (numSolverIterations)",
+        minimum=1,
+        maximum=MAX_ITERATIONS,
+    ),
     Setting(
         "residual_threshold",
         1e-11,

@@ -5,7 +5,13 @@ Importing this module does not import Drake.
 
 from __future__ import annotations
 
-from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, REFERENCE_CHECK, VERTEX_TOLERANCE
+from pushpose.engines.common import (
+    MAX_PENETRATION,
+    MAX_SPEED,
+    MAX_SUPPORT_POINTS,
+    REFERENCE_CHECK,
+    VERTEX_TOLERANCE,
+)
 from pushpose.simulator import Setting
 
 __all__ = [
@@ -56,6 +62,7 @@ SETTINGS: tuple[Setting, ...] = (
         "",
         "requested number of support points or base triangles (actual N in meta['support_points'])",
         minimum=1,
+        maximum=MAX_SUPPORT_POINTS,
     ),
     Setting(
         "support_rule",

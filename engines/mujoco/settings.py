@@ -5,7 +5,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from pushpose.engines.common import MAX_PENETRATION, MAX_SPEED, VERTEX_TOLERANCE
+from pushpose.engines.common import (
+    MAX_ITERATIONS,
+    MAX_PENETRATION,
+    MAX_SPEED,
+    MAX_SUPPORT_POINTS,
+    VERTEX_TOLERANCE,
+)
 from pushpose.simulator import Setting
 
 __all__ = [
@@ -56,6 +62,7 @@ SETTINGS: tuple[Setting, ...] = (
         "",
         "requested number of support points (the actual N is in meta['support_points'])",
         minimum=1,
+        maximum=MAX_SUPPORT_POINTS,
     ),
     Setting(
         "ellipse_walls",
@@ -121,7 +128,9 @@ SETTINGS: tuple[Setting, ...] = (
         "smaller: a sliding contact chatters apart; 0 means contact_friction_solref throughout",
         minimum=0.0,
     ),
-    Setting("iterations", 100, "", "constraint solver (Newton) iterations", minimum=1),
+    Setting(
+        "iterations", 100, "", "constraint solver (Newton) iterations", minimum=1, maximum=MAX_ITERATIONS
+    ),
     Setting("tolerance", 1e-10, "", "constraint solver tolerance", minimum=0.0),
     Setting(
         "ccd_tolerance",
@@ -130,7 +139,7 @@ SETTINGS: tuple[Setting, ...] = (
         "convex collision (GJK/EPA) tolerance; MuJoCo's 1e-6 gives wrong normals at near-zero depth",
         minimum=0.0,
     ),
-    Setting("ccd_iterations", 200, "", "convex collision iterations", minimum=1),
+    Setting("ccd_iterations", 200, "", "convex collision iterations", minimum=1, maximum=MAX_ITERATIONS),
     Setting("finger_mass", 1e4, "kg", "mass of the velocity-driven finger body", minimum=1e-6),
     Setting(
         "settle_time",

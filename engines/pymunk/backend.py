@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from pushpose.engines.common import REFERENCE_CHECK, EngineSimulator
+from pushpose.engines.common import MAX_ITERATIONS, MAX_SUPPORT_POINTS, REFERENCE_CHECK, EngineSimulator
 from pushpose.scenario import Scenario
 from pushpose.simulator import Setting
 from pushpose.trajectory import Trajectory
@@ -50,6 +50,7 @@ class PymunkSimulator(EngineSimulator):
             "",
             "number of support points carrying the weight (the realised number is close to it)",
             minimum=1,
+            maximum=MAX_SUPPORT_POINTS,
         ),
         Setting(
             "support",
@@ -68,7 +69,7 @@ class PymunkSimulator(EngineSimulator):
             "contact solve (none, first-order splitting error)",
             choices=("contact", "none"),
         ),
-        Setting("iterations", 30, "", "pymunk solver iterations per step", minimum=1),
+        Setting("iterations", 30, "", "pymunk solver iterations per step", minimum=1, maximum=MAX_ITERATIONS),
         Setting(
             "collision_slop",
             5e-5,

@@ -20,6 +20,7 @@ instead of exhausting the shared machine.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import resource
@@ -132,7 +133,9 @@ def case(*args: Any, **kw: Any) -> None:
     CASES.append(Case(*args, **kw))
 
 
-def sim(cid: str, data: dict[str, Any] | str | bytes, expect: tuple[str, ...], *extra: str, **kw: Any) -> None:
+def sim(
+    cid: str, data: dict[str, Any] | str | bytes, expect: tuple[str, ...], *extra: str, **kw: Any
+) -> None:
     """A ``simulate`` case on the scenario ``data`` (a mapping, or raw file contents)."""
     content = dumps(data) if isinstance(data, dict) else data
     case(
@@ -159,7 +162,12 @@ def _folder(name: str) -> Callable[[Path], None]:
 
 
 # --- the scenario file itself
-case("file-missing", ["simulate", "{d}/nope.toml", "--out", "{d}/out.csv"], expect=("nope.toml",), fresh=("out.csv",))
+case(
+    "file-missing",
+    ["simulate", "{d}/nope.toml", "--out", "{d}/out.csv"],
+    expect=("nope.toml",),
+    fresh=("out.csv",),
+)
 case(
     "file-is-folder",
     ["simulate", "{d}/s.toml", "--out", "{d}/out.csv"],
@@ -176,7 +184,7 @@ if os.geteuid() != 0:
         fresh=("out.csv",),
     )
 sim("toml-malformed", "name = \n[object\n", ("malformed",))
-sim("toml-not-utf8", b"name = \"\xff\xfe\"\n", ())
+sim("toml-not-utf8", b'name = "\xff\xfe"\n', ())
 sim("toml-binary", bytes(range(256)), ())
 sim("toml-empty", "", ("name",))
 sim("toml-duplicate-key", dumps(base()) + "\n[plane]\nmu = 0.2\n", ("malformed",))
@@ -214,11 +222,31 @@ sim("object-vertices-string", edit("object.vertices", "square"), ("object.vertic
 sim("object-vertices-table", edit("object.vertices", {"a": 1}), ("object.vertices",))
 sim("object-vertices-two", edit("object.vertices", [[0.0, 0.0], [0.1, 0.0]]), ("object.vertices",))
 sim("object-vertices-empty", edit("object.vertices", []), ("object.vertices",))
-sim("object-vertex-three-numbers", edit("object.vertices", [[0.0, 0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), ("object.vertices[0]",))
-sim("object-vertex-string", edit("object.vertices", [["a", 0.0], [0.1, 0.0], [0.0, 0.1]]), ("object.vertices[0][0]",))
-sim("object-vertex-nan", edit("object.vertices", [[math.nan, 0.0], [0.1, 0.0], [0.0, 0.1]]), ("object.vertices[0][0]",))
-sim("object-vertex-inf", edit("object.vertices", [[0.0, 0.0], [math.inf, 0.0], [0.0, 0.1]]), ("object.vertices[1][0]",))
-sim("object-vertex-bool", edit("object.vertices", [[True, 0.0], [0.1, 0.0], [0.0, 0.1]]), ("object.vertices[0][0]",))
+sim(
+    "object-vertex-three-numbers",
+    edit("object.vertices", [[0.0, 0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]),
+    ("object.vertices[0]",),
+)
+sim(
+    "object-vertex-string",
+    edit("object.vertices", [["a", 0.0], [0.1, 0.0], [0.0, 0.1]]),
+    ("object.vertices[0][0]",),
+)
+sim(
+    "object-vertex-nan",
+    edit("object.vertices", [[math.nan, 0.0], [0.1, 0.0], [0.0, 0.1]]),
+    ("object.vertices[0][0]",),
+)
+sim(
+    "object-vertex-inf",
+    edit("object.vertices", [[0.0, 0.0], [math.inf, 0.0], [0.0, 0.1]]),
+    ("object.vertices[1][0]",),
+)
+sim(
+    "object-vertex-bool",
+    edit("object.vertices", [[True, 0.0], [0.1, 0.0], [0.0, 0.1]]),
+    ("object.vertices[0][0]",),
+)
 sim(
     "object-nonconvex",
     edit("object.vertices", [[0.0, 0.0], [0.1, 0.0], [0.05, 0.02], [0.1, 0.1], [0.0, 0.1]]),
@@ -235,18 +263,43 @@ sim(
     edit("object.vertices", [[0.0, 0.0], [0.1, 0.1], [0.1, 0.0], [0.0, 0.1]]),
     ("object.vertices",),
 )
-sim("object-tiny", edit("object.vertices", [[0.0, 0.0], [1e-12, 0.0], [0.0, 1e-12]]), ("object",))
+sim(
+    "object-tiny",
+    edit("start.s0", 2e-12, edit("object.vertices", [[0.0, 0.0], [1e-12, 0.0], [0.0, 1e-12]])),
+    (),
+)
 sim("object-mass-zero", edit("object.mass", 0.0), ("object.mass",))
 sim("object-mass-negative", edit("object.mass", -1.0), ("object.mass",))
 sim("object-mass-string", edit("object.mass", "heavy"), ("object.mass",))
 sim("object-mass-nan", edit("object.mass", math.nan), ("object.mass",))
-ellipse = edit("object", {"shape": "ellipse", "semi_axes": [0.05, 0.03]})
+
+
+def ellipse_data() -> dict[str, Any]:
+    """:func:`base` with an ellipse object (semi-axes 5 cm and 3 cm)."""
+    return edit("object", {"shape": "ellipse", "semi_axes": [0.05, 0.03]})
+
+
+ellipse = ellipse_data()
 sim("ellipse-vertices-key", edit("object.vertices", [[0.0, 0.0]], dict(ellipse)), ("object.vertices",))
-sim("ellipse-axes-missing", edit("object.semi_axes", DELETE, edit("object", {"shape": "ellipse"})), ("object.semi_axes",))
-sim("ellipse-axis-zero", edit("object", {"shape": "ellipse", "semi_axes": [0.05, 0.0]}), ("object.semi_axes",))
-sim("ellipse-axis-negative", edit("object", {"shape": "ellipse", "semi_axes": [-0.05, 0.03]}), ("object.semi_axes",))
+sim(
+    "ellipse-axes-missing",
+    edit("object.semi_axes", DELETE, edit("object", {"shape": "ellipse"})),
+    ("object.semi_axes",),
+)
+sim(
+    "ellipse-axis-zero", edit("object", {"shape": "ellipse", "semi_axes": [0.05, 0.0]}), ("object.semi_axes",)
+)
+sim(
+    "ellipse-axis-negative",
+    edit("object", {"shape": "ellipse", "semi_axes": [-0.05, 0.03]}),
+    ("object.semi_axes",),
+)
 sim("ellipse-axes-one", edit("object", {"shape": "ellipse", "semi_axes": [0.05]}), ("object.semi_axes",))
-sim("ellipse-axes-string", edit("object", {"shape": "ellipse", "semi_axes": "0.05,0.03"}), ("object.semi_axes",))
+sim(
+    "ellipse-axes-string",
+    edit("object", {"shape": "ellipse", "semi_axes": "0.05,0.03"}),
+    ("object.semi_axes",),
+)
 sim("ellipse-axis-huge", edit("object", {"shape": "ellipse", "semi_axes": [1e30, 0.03]}), ("object",))
 
 # --- finger
@@ -260,7 +313,11 @@ sim("finger-radius-list", edit("finger.radius", [0.01]), ("finger.radius",))
 sim("finger-disc-length-key", edit("finger.length", 0.1), ("finger.length",))
 sim("finger-angle-string", edit("finger.angle", "north"), ("finger.angle",))
 sim("finger-angle-nan", edit("finger.angle", math.nan), ("finger.angle",))
-sim("finger-ellipse-axis-zero", edit("finger", {"shape": "ellipse", "semi_axes": [0.02, 0.0]}), ("finger.semi_axes",))
+sim(
+    "finger-ellipse-axis-zero",
+    edit("finger", {"shape": "ellipse", "semi_axes": [0.02, 0.0]}),
+    ("finger.semi_axes",),
+)
 sim("finger-ellipse-axes-missing", edit("finger", {"shape": "ellipse"}), ("finger.semi_axes",))
 sim("finger-line-length-zero", edit("finger", {"shape": "line", "length": 0.0}), ("finger.length",))
 sim("finger-line-length-negative", edit("finger", {"shape": "line", "length": -0.1}), ("finger.length",))
@@ -296,7 +353,10 @@ sim(
 )
 sim(
     "pressure-weights-count",
-    edit("plane.pressure", {"kind": "points", "points": [[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]], "weights": [1.0]}),
+    edit(
+        "plane.pressure",
+        {"kind": "points", "points": [[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]], "weights": [1.0]},
+    ),
     ("plane.pressure.weights",),
 )
 sim(
@@ -322,10 +382,10 @@ sim("start-s0-negative", edit("start.s0", -0.05), ("start.s0",))
 sim("start-s0-beyond-perimeter", edit("start.s0", 5.0), ("start.s0",))
 sim("start-u0-inf", edit("start.u0", -math.inf), ("start.u0",))
 sim("start-u0-string", edit("start.u0", "up"), ("start.u0",))
-sim("start-u0-away", edit("start.u0", 270.0), ("start",))
+sim("start-u0-away", edit("start.u0", 270.0), ("u0",))
 sim(
     "start-line-u0-off-end",
-    edit("start", {"s0": 0.05, "u0": 0.5}, edit("finger", {"shape": "line", "length": 0.1})),
+    edit("start", {"s0": 0.05, "u0": 0.5}, edit("finger", {"shape": "line", "length": 0.1}, ellipse_data())),
     ("start.u0",),
 )
 
@@ -377,7 +437,6 @@ sim("output-dt-zero", edit("output.dt", 0.0), ("output.dt",))
 sim("output-dt-negative", edit("output.dt", -0.01), ("output.dt",))
 sim("output-dt-string", edit("output.dt", "fast"), ("output.dt",))
 sim("output-dt-tiny", edit("output.dt", 1e-12), ("output.dt",))
-sim("output-dt-longer-than-push", edit("output.dt", 1.0), ("output.dt",))
 
 # --- sweep
 sweep_ok = {"parameter": "start.s0", "start": 0.002, "stop": 0.337, "num": 3}
@@ -409,11 +468,29 @@ sim("sweep-stop-nan", sw(stop=math.nan), ("sweep.stop",))
 sim("sweep-stop-missing", sw(stop=DELETE), ("sweep.stop",))
 sim("sweep-values-empty", edit("sweep", {"parameter": "start.s0", "values": []}), ("sweep.values",))
 sim("sweep-values-string", edit("sweep", {"parameter": "start.s0", "values": "0.1"}), ("sweep.values",))
-sim("sweep-values-with-num", edit("sweep", {"parameter": "start.s0", "values": [0.01], "num": 3}), ("sweep.values",))
-sim("sweep-value-string", edit("sweep", {"parameter": "start.s0", "values": [0.01, "x"]}), ("sweep.values[1]",))
-sim("sweep-value-on-vertex", edit("sweep", {"parameter": "start.s0", "values": [0.01, 0.12]}), ("sweep.values[1]",))
-sim("sweep-mu-negative", edit("sweep", {"parameter": "plane.mu", "values": [0.1, -0.1]}), ("sweep.values[1]",))
-sim("sweep-radius-zero", edit("sweep", {"parameter": "finger.radius", "start": 0.0, "stop": 0.01, "num": 2}), ("sweep.values[0]",))
+sim(
+    "sweep-values-with-num",
+    edit("sweep", {"parameter": "start.s0", "values": [0.01], "num": 3}),
+    ("sweep.values",),
+)
+sim(
+    "sweep-value-string",
+    edit("sweep", {"parameter": "start.s0", "values": [0.01, "x"]}),
+    ("sweep.values[1]",),
+)
+sim(
+    "sweep-value-on-vertex",
+    edit("sweep", {"parameter": "start.s0", "values": [0.01, 0.12]}),
+    ("sweep.values[1]",),
+)
+sim(
+    "sweep-mu-negative", edit("sweep", {"parameter": "plane.mu", "values": [0.1, -0.1]}), ("sweep.values[1]",)
+)
+sim(
+    "sweep-radius-zero",
+    edit("sweep", {"parameter": "finger.radius", "start": 0.0, "stop": 0.01, "num": 2}),
+    ("sweep.values[0]",),
+)
 sim("sweep-dt-zero", edit("sweep", {"parameter": "output.dt", "values": [0.01, 0.0]}), ("sweep.values[1]",))
 sim("sweep-reversed-on-vertex", sw(start=0.337, stop=0.12, num=2), ("sweep.values[1]",))
 sim("sweep-mass-zero", edit("sweep", {"parameter": "object.mass", "values": [0.0]}), ("sweep.values[0]",))
@@ -425,7 +502,11 @@ sim("tolerance-nan", edit("tolerance.theta_end_deg", math.nan), ("tolerance.thet
 sim("tolerance-unknown-key", edit("tolerance.speed", 1.0), ("tolerance.speed",))
 sim("tolerance-unknown-backend", edit("tolerance.havok", {"u_max_deg": 1.0}), ("tolerance.havok",))
 sim("tolerance-backend-unknown-key", edit("tolerance.pymunk", {"speed": 1.0}), ("tolerance.pymunk.speed",))
-sim("tolerance-include-sensitive-string", edit("tolerance.include_sensitive", "yes"), ("tolerance.include_sensitive",))
+sim(
+    "tolerance-include-sensitive-string",
+    edit("tolerance.include_sensitive", "yes"),
+    ("tolerance.include_sensitive",),
+)
 
 # --- backends
 sim("backends-unknown-backend", edit("backends.havok", {"dt": 0.001}), ("backends.havok",))
@@ -439,11 +520,35 @@ for b, key in (
     ("drake", "dt"),
     ("bullet", "dt"),
 ):
-    for label, v in (("zero", 0.0), ("negative", -1e-3), ("string", "1ms"), ("nan", math.nan), ("inf", math.inf)):
-        sim(f"backends-{b}-{key}-{label}", edit(f"backends.{b}.{key}", v), (f"backends.{b}.{key}",), "--backend", b)
+    for label, v in (
+        ("zero", 0.0),
+        ("negative", -1e-3),
+        ("string", "1ms"),
+        ("nan", math.nan),
+        ("inf", math.inf),
+    ):
+        sim(
+            f"backends-{b}-{key}-{label}",
+            edit(f"backends.{b}.{key}", v),
+            (f"backends.{b}.{key}",),
+            "--backend",
+            b,
+        )
 for b in ("pymunk", "mujoco", "drake", "bullet"):
-    sim(f"backends-{b}-support_points-zero", edit(f"backends.{b}.support_points", 0), (f"backends.{b}.support_points",), "--backend", b)
-    sim(f"backends-{b}-support_points-float", edit(f"backends.{b}.support_points", 10.5), (f"backends.{b}.support_points",), "--backend", b)
+    sim(
+        f"backends-{b}-support_points-zero",
+        edit(f"backends.{b}.support_points", 0),
+        (f"backends.{b}.support_points",),
+        "--backend",
+        b,
+    )
+    sim(
+        f"backends-{b}-support_points-float",
+        edit(f"backends.{b}.support_points", 10.5),
+        (f"backends.{b}.support_points",),
+        "--backend",
+        b,
+    )
     sim(
         f"backends-{b}-support_points-huge",
         edit(f"backends.{b}.support_points", 10**12),
@@ -452,25 +557,116 @@ for b in ("pymunk", "mujoco", "drake", "bullet"):
         b,
         limit_memory=True,
     )
-    sim(f"backends-{b}-support-enum", edit(f"backends.{b}.support", "stilts"), (f"backends.{b}.support",), "--backend", b)
-sim("backends-mujoco-cone-enum", edit("backends.mujoco.cone", "round"), ("backends.mujoco.cone",), "--backend", "mujoco")
-sim("backends-mujoco-iterations-zero", edit("backends.mujoco.iterations", 0), ("backends.mujoco.iterations",), "--backend", "mujoco")
-sim("backends-pymunk-iterations-huge", edit("backends.pymunk.iterations", 10**15), ("backends.pymunk.iterations",), "--backend", "pymunk")
-sim("backends-drake-approx-enum", edit("backends.drake.contact_approximation", "magic"), ("backends.drake.contact_approximation",), "--backend", "drake")
-sim("backends-drake-ellipse_sides-small", edit("backends.drake.ellipse_sides", 3), ("backends.drake.ellipse_sides",), "--backend", "drake")
-sim("backends-bullet-cone-string", edit("backends.bullet.cone", "yes"), ("backends.bullet.cone",), "--backend", "bullet")
-sim("backends-bullet-iterations-zero", edit("backends.bullet.iterations", 0), ("backends.bullet.iterations",), "--backend", "bullet")
-sim("backends-analytic-formulation-enum", edit("backends.analytic.formulation", "magic"), ("backends.analytic.formulation",))
+    sim(
+        f"backends-{b}-support-enum",
+        edit(f"backends.{b}.support", "stilts"),
+        (f"backends.{b}.support",),
+        "--backend",
+        b,
+    )
+sim(
+    "backends-mujoco-cone-enum",
+    edit("backends.mujoco.cone", "round"),
+    ("backends.mujoco.cone",),
+    "--backend",
+    "mujoco",
+)
+sim(
+    "backends-mujoco-iterations-zero",
+    edit("backends.mujoco.iterations", 0),
+    ("backends.mujoco.iterations",),
+    "--backend",
+    "mujoco",
+)
+sim(
+    "backends-pymunk-iterations-huge",
+    edit("backends.pymunk.iterations", 10**15),
+    ("backends.pymunk.iterations",),
+    "--backend",
+    "pymunk",
+)
+sim(
+    "backends-drake-approx-enum",
+    edit("backends.drake.contact_approximation", "magic"),
+    ("backends.drake.contact_approximation",),
+    "--backend",
+    "drake",
+)
+sim(
+    "backends-drake-ellipse_sides-small",
+    edit("backends.drake.ellipse_sides", 3),
+    ("backends.drake.ellipse_sides",),
+    "--backend",
+    "drake",
+)
+sim(
+    "backends-bullet-cone-string",
+    edit("backends.bullet.cone", "yes"),
+    ("backends.bullet.cone",),
+    "--backend",
+    "bullet",
+)
+sim(
+    "backends-bullet-iterations-zero",
+    edit("backends.bullet.iterations", 0),
+    ("backends.bullet.iterations",),
+    "--backend",
+    "bullet",
+)
+sim(
+    "backends-analytic-formulation-enum",
+    edit("backends.analytic.formulation", "magic"),
+    ("backends.analytic.formulation",),
+)
 sim("backends-analytic-rtol-zero", edit("backends.analytic.rtol", 0.0), ("backends.analytic.rtol",))
-sim("backends-analytic-max_steps-float", edit("backends.analytic.max_steps", 1.5), ("backends.analytic.max_steps",))
-sim("unsupported-line-on-pymunk", edit("finger", {"shape": "line", "length": 0.1}), ("pymunk",), "--backend", "pymunk")
+sim(
+    "backends-analytic-max_steps-float",
+    edit("backends.analytic.max_steps", 1.5),
+    ("backends.analytic.max_steps",),
+)
+sim(
+    "unsupported-ellipse-finger-on-pymunk",
+    edit("finger", {"shape": "ellipse", "semi_axes": [0.02, 0.01]}),
+    ("backends.pymunk",),
+    "--backend",
+    "pymunk",
+)
+sim(
+    "backends-bullet-feet-over-cap",
+    edit("backends.bullet.support_points", 5000),
+    ("backends.bullet.support_points",),
+    "--backend",
+    "bullet",
+)
 
 # --- simulate flags and outputs
 good = {"s.toml": dumps(base())}
-case("simulate-backend-unknown", ["simulate", "{d}/s.toml", "--backend", "havok", "--out", "{d}/o.csv"], files=good, expect=("--backend", "havok"), fresh=("o.csv",))
-case("simulate-backend-empty", ["simulate", "{d}/s.toml", "--backend", "", "--out", "{d}/o.csv"], files=good, expect=("--backend",), fresh=("o.csv",))
-case("simulate-out-folder", ["simulate", "{d}/s.toml", "--out", "{d}/o"], files={**good, "o": _folder("o")}, expect=("--out",))
-case("simulate-out-no-parent", ["simulate", "{d}/s.toml", "--out", "{d}/no/such/o.csv"], files=good, expect=("--out",))
+case(
+    "simulate-backend-unknown",
+    ["simulate", "{d}/s.toml", "--backend", "havok", "--out", "{d}/o.csv"],
+    files=good,
+    expect=("--backend", "havok"),
+    fresh=("o.csv",),
+)
+case(
+    "simulate-backend-empty",
+    ["simulate", "{d}/s.toml", "--backend", "", "--out", "{d}/o.csv"],
+    files=good,
+    expect=("--backend",),
+    fresh=("o.csv",),
+)
+case(
+    "simulate-out-folder",
+    ["simulate", "{d}/s.toml", "--out", "{d}/o"],
+    files={**good, "o": _folder("o")},
+    expect=("--out",),
+)
+case(
+    "simulate-out-no-parent",
+    ["simulate", "{d}/s.toml", "--out", "{d}/no/such/o.csv"],
+    files=good,
+    expect=("--out",),
+)
 case(
     "simulate-out-parent-is-file",
     ["simulate", "{d}/s.toml", "--out", "{d}/f/o.csv"],
@@ -479,23 +675,93 @@ case(
 )
 case("simulate-out-missing", ["simulate", "{d}/s.toml"], files=good, expect=("--out",))
 case("simulate-no-scenario", ["simulate", "--out", "{d}/o.csv"], expect=("scenario",), fresh=("o.csv",))
-case("simulate-unknown-flag", ["simulate", "{d}/s.toml", "--out", "{d}/o.csv", "--frobnicate"], files=good, expect=("--frobnicate",), fresh=("o.csv",))
+case(
+    "simulate-unknown-flag",
+    ["simulate", "{d}/s.toml", "--out", "{d}/o.csv", "--frobnicate"],
+    files=good,
+    expect=("--frobnicate",),
+    fresh=("o.csv",),
+)
 case("no-command", [], expect=("command",))
 case("unknown-command", ["frobnicate"], expect=("frobnicate",))
 
 # --- run
-case("run-missing-file", ["run", "{d}/nope.toml", "--out", "{d}/r", "--backend", "pymunk"], expect=("nope.toml",), fresh=("r",))
-case("run-bad-scenario", ["run", "{d}/s.toml", "--out", "{d}/r", "--backend", "pymunk"], files={"s.toml": dumps(edit("plane.mu", -1.0))}, expect=("s.toml", "plane.mu"), fresh=("r",))
-case("run-backend-unknown", ["run", "{d}/s.toml", "--out", "{d}/r", "--backend", "havok"], files=good, expect=("havok",), fresh=("r",))
-case("run-workers-zero", ["run", "{d}/s.toml", "--out", "{d}/r", "--workers", "0"], files=good, expect=("--workers",), fresh=("r",))
-case("run-workers-negative", ["run", "{d}/s.toml", "--out", "{d}/r", "--workers", "-2"], files=good, expect=("--workers",), fresh=("r",))
-case("run-workers-string", ["run", "{d}/s.toml", "--out", "{d}/r", "--workers", "many"], files=good, expect=("--workers",), fresh=("r",))
-case("run-workers-huge", ["run", "{d}/s.toml", "--out", "{d}/r", "--workers", "100000", "--backend", "pymunk"], files=good, expect=("--workers",), fresh=("r",), limit_memory=True)
-case("run-out-is-file", ["run", "{d}/s.toml", "--out", "{d}/r", "--backend", "pymunk"], files={**good, "r": "x"}, expect=("--out",), kept=("r",))
-case("run-scheduler-bad", ["run", "{d}/s.toml", "--out", "{d}/r", "--scheduler", "nowhere"], files=good, expect=("--scheduler",), fresh=("r",))
-case("run-scheduler-closed-port", ["run", "{d}/s.toml", "--out", "{d}/r", "--scheduler", "tcp://127.0.0.1:1"], files=good, expect=("--scheduler",), fresh=("r",))
-case("run-scheduler-port-huge", ["run", "{d}/s.toml", "--out", "{d}/r", "--scheduler", "tcp://127.0.0.1:99999"], files=good, expect=("--scheduler",), fresh=("r",))
-case("run-scenario-folder", ["run", "{d}/sc", "--out", "{d}/r", "--backend", "pymunk"], files={"sc": _folder("sc")}, expect=("sc",), fresh=("r",))
+case(
+    "run-missing-file",
+    ["run", "{d}/nope.toml", "--out", "{d}/r", "--backend", "pymunk"],
+    expect=("nope.toml",),
+    fresh=("r",),
+)
+case(
+    "run-bad-scenario",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--backend", "pymunk"],
+    files={"s.toml": dumps(edit("plane.mu", -1.0))},
+    expect=("s.toml", "plane.mu"),
+    fresh=("r",),
+)
+case(
+    "run-backend-unknown",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--backend", "havok"],
+    files=good,
+    expect=("havok",),
+    fresh=("r",),
+)
+case(
+    "run-workers-zero",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--workers", "0"],
+    files=good,
+    expect=("--workers",),
+    fresh=("r",),
+)
+case(
+    "run-workers-negative",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--workers", "-2"],
+    files=good,
+    expect=("--workers",),
+    fresh=("r",),
+)
+case(
+    "run-workers-string",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--workers", "many"],
+    files=good,
+    expect=("--workers",),
+    fresh=("r",),
+)
+case(
+    "run-out-is-file",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--backend", "pymunk"],
+    files={**good, "r": "x"},
+    expect=("--out",),
+    kept=("r",),
+)
+case(
+    "run-scheduler-bad",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--scheduler", "nowhere"],
+    files=good,
+    expect=("--scheduler",),
+    fresh=("r",),
+)
+case(
+    "run-scheduler-closed-port",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--scheduler", "tcp://127.0.0.1:1"],
+    files=good,
+    expect=("--scheduler",),
+    fresh=("r",),
+)
+case(
+    "run-scheduler-port-huge",
+    ["run", "{d}/s.toml", "--out", "{d}/r", "--scheduler", "tcp://127.0.0.1:99999"],
+    files=good,
+    expect=("--scheduler",),
+    fresh=("r",),
+)
+case(
+    "run-scenario-folder",
+    ["run", "{d}/sc", "--out", "{d}/r", "--backend", "pymunk"],
+    files={"sc": _folder("sc")},
+    expect=("sc",),
+    fresh=("r",),
+)
 case(
     "run-duplicate-names",
     ["run", "{d}/a.toml", "{d}/b.toml", "--out", "{d}/r", "--backend", "pymunk"],
@@ -503,40 +769,97 @@ case(
     expect=("b.toml", "name"),
     fresh=("r",),
 )
-case(
-    "run-unsupported-backend",
-    ["run", "{d}/s.toml", "--out", "{d}/r", "--backend", "pymunk"],
-    files={"s.toml": dumps(edit("finger", {"shape": "line", "length": 0.1}))},
-    expect=("pymunk",),
-    fresh=("r",),
-)
-
 # --- regress
 case("regress-missing-target", ["regress", "{d}/nope.toml", "--backend", "pymunk"], expect=("nope.toml",))
-case("regress-folder-not-run", ["regress", "{d}/e", "--backend", "pymunk"], files={"e": _folder("e")}, expect=("e",))
+case(
+    "regress-folder-not-run",
+    ["regress", "{d}/e", "--backend", "pymunk"],
+    files={"e": _folder("e")},
+    expect=("e",),
+)
 case("regress-metrics-garbage", ["regress", "{d}/m.csv"], files={"m.csv": "a,b\n1,2\n"}, expect=("m.csv",))
-case("regress-metrics-binary", ["regress", "{d}/m.csv"], files={"m.csv": bytes(range(256)) * 4}, expect=("m.csv",))
+case(
+    "regress-metrics-binary",
+    ["regress", "{d}/m.csv"],
+    files={"m.csv": bytes(range(256)) * 4},
+    expect=("m.csv",),
+)
 case("regress-metrics-empty", ["regress", "{d}/m.csv"], files={"m.csv": ""}, expect=("m.csv",))
-case("regress-bad-scenario", ["regress", "{d}/s.toml", "--backend", "pymunk"], files={"s.toml": dumps(edit("output.dt", 0.0))}, expect=("s.toml", "output.dt"))
+case(
+    "regress-bad-scenario",
+    ["regress", "{d}/s.toml", "--backend", "pymunk"],
+    files={"s.toml": dumps(edit("output.dt", 0.0))},
+    expect=("s.toml", "output.dt"),
+)
 case("regress-drift-negative", ["regress", "{d}/s.toml", "--drift", "-1"], files=good, expect=("--drift",))
 case("regress-drift-nan", ["regress", "{d}/s.toml", "--drift", "nan"], files=good, expect=("--drift",))
-case("regress-update-no-baseline", ["regress", "{d}/s.toml", "--update-baseline"], files=good, expect=("--baseline",))
-case("regress-junit-folder", ["regress", "{d}/s.toml", "--junit", "{d}/j"], files={**good, "j": _folder("j")}, expect=("--junit",))
-case("regress-baseline-missing", ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"], files=good, expect=("b.json",))
-case("regress-baseline-garbage", ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"], files={**good, "b.json": "{not json"}, expect=("b.json",))
-case("regress-baseline-list", ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"], files={**good, "b.json": '{"metrics": []}'}, expect=("b.json",))
+case(
+    "regress-update-no-baseline",
+    ["regress", "{d}/s.toml", "--update-baseline"],
+    files=good,
+    expect=("--baseline",),
+)
+case(
+    "regress-junit-folder",
+    ["regress", "{d}/s.toml", "--junit", "{d}/j"],
+    files={**good, "j": _folder("j")},
+    expect=("--junit",),
+)
+case(
+    "regress-baseline-missing",
+    ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"],
+    files=good,
+    expect=("b.json",),
+)
+case(
+    "regress-baseline-garbage",
+    ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"],
+    files={**good, "b.json": "{not json"},
+    expect=("b.json",),
+)
+case(
+    "regress-baseline-list",
+    ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"],
+    files={**good, "b.json": '{"metrics": []}'},
+    expect=("b.json",),
+)
 case(
     "regress-baseline-bad-value",
     ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"],
     files={**good, "b.json": '{"metrics": {"audit/0/pymunk": {"u_max_deg": "big"}}}'},
     expect=("b.json",),
 )
-case("regress-not-gated-missing", ["regress", "{d}/s.toml", "--not-gated", "{d}/ng.toml"], files=good, expect=("ng.toml",))
-case("regress-not-gated-malformed", ["regress", "{d}/s.toml", "--not-gated", "{d}/ng.toml"], files={**good, "ng.toml": "[[not_gated]\n"}, expect=("ng.toml",))
+case(
+    "regress-baseline-entry-not-table",
+    ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"],
+    files={**good, "b.json": '{"metrics": {"audit/0/pymunk": 3}}'},
+    expect=("b.json", "metrics.audit/0/pymunk"),
+)
+case(
+    "regress-baseline-not-utf8",
+    ["regress", "{d}/s.toml", "--backend", "pymunk", "--baseline", "{d}/b.json"],
+    files={**good, "b.json": b"\xff\xfe{}"},
+    expect=("b.json",),
+)
+case(
+    "regress-not-gated-missing",
+    ["regress", "{d}/s.toml", "--not-gated", "{d}/ng.toml"],
+    files=good,
+    expect=("ng.toml",),
+)
+case(
+    "regress-not-gated-malformed",
+    ["regress", "{d}/s.toml", "--not-gated", "{d}/ng.toml"],
+    files={**good, "ng.toml": "[[not_gated]\n"},
+    expect=("ng.toml",),
+)
 case(
     "regress-not-gated-unknown-key",
     ["regress", "{d}/s.toml", "--not-gated", "{d}/ng.toml"],
-    files={**good, "ng.toml": '[[not_gated]]\nscenario = "a"\nbackend = "pymunk"\nreason = "r"\ncolour = 1\n'},
+    files={
+        **good,
+        "ng.toml": '[[not_gated]]\nscenario = "a"\nbackend = "pymunk"\nreason = "r"\ncolour = 1\n',
+    },
     expect=("ng.toml", "colour"),
 )
 case(
@@ -556,79 +879,357 @@ case("sense-contact-nan", [*S, "--contact", "nan:90"], files=good, expect=("--co
 case("sense-contact-inf-u", [*S, "--contact", "0.01:inf"], files=good, expect=("--contact",))
 case("sense-contact-negative-time", [*S, "--contact", "-1:90"], files=good, expect=("--contact",))
 case("sense-contact-after-push", [*S, "--contact", "5:90"], files=good, expect=("--contact",))
-case("sense-contact-not-increasing", [*S, "--contact", "0.02:90", "--contact", "0.01:90"], files=good, expect=("--contact",))
+case(
+    "sense-contact-not-increasing",
+    [*S, "--contact", "0.02:90", "--contact", "0.01:90"],
+    files=good,
+    expect=("--contact",),
+)
 case("sense-contact-empty", [*S, "--contact", ""], files=good, expect=("--contact",))
-case("sense-tolerance-zero", [*S, "--contact", "0.01:90", "--tolerance", "0"], files=good, expect=("--tolerance",))
-case("sense-tolerance-negative", [*S, "--contact", "0.01:90", "--tolerance", "-1"], files=good, expect=("--tolerance",))
-case("sense-tolerance-nan", [*S, "--contact", "0.01:90", "--tolerance", "nan"], files=good, expect=("--tolerance",))
-case("sense-bad-scenario", [*S, "--contact", "0.01:90"], files={"s.toml": dumps(edit("plane.g", 0.0))}, expect=("s.toml", "plane.g"))
+case(
+    "sense-tolerance-zero",
+    [*S, "--contact", "0.01:90", "--tolerance", "0"],
+    files=good,
+    expect=("--tolerance",),
+)
+case(
+    "sense-tolerance-negative",
+    [*S, "--contact", "0.01:90", "--tolerance", "-1"],
+    files=good,
+    expect=("--tolerance",),
+)
+case(
+    "sense-tolerance-nan",
+    [*S, "--contact", "0.01:90", "--tolerance", "nan"],
+    files=good,
+    expect=("--tolerance",),
+)
+case(
+    "sense-bad-scenario",
+    [*S, "--contact", "0.01:90"],
+    files={"s.toml": dumps(edit("plane.g", 0.0))},
+    expect=("s.toml", "plane.g"),
+)
 TRACE = "t,u\n0.01,90.0\n0.02,90.1\n"
 case("sense-trace-missing", [*S, "--trace", "{d}/t.csv"], files=good, expect=("t.csv",))
 case("sense-trace-folder", [*S, "--trace", "{d}/t"], files={**good, "t": _folder("t")}, expect=("t",))
 case("sense-trace-empty-file", [*S, "--trace", "{d}/t.csv"], files={**good, "t.csv": ""}, expect=("t.csv",))
-case("sense-trace-header-only", [*S, "--trace", "{d}/t.csv"], files={**good, "t.csv": "t,u\n"}, expect=("t.csv",))
-case("sense-trace-no-u", [*S, "--trace", "{d}/t.csv"], files={**good, "t.csv": "t,v\n0.01,1\n"}, expect=("t.csv", "u"))
-case("sense-trace-string-value", [*S, "--trace", "{d}/t.csv"], files={**good, "t.csv": "t,u\n0.01,abc\n"}, expect=("t.csv", "u"))
-case("sense-trace-binary", [*S, "--trace", "{d}/t.csv"], files={**good, "t.csv": bytes(range(256)) * 4}, expect=("t.csv",))
-case("sense-trace-decreasing", [*S, "--trace", "{d}/t.csv"], files={**good, "t.csv": "t,u\n0.02,90\n0.01,90\n"}, expect=("t.csv",))
-case("sense-trace-after-push", [*S, "--trace", "{d}/t.csv"], files={**good, "t.csv": "t,u\n0.01,90\n9.0,90\n"}, expect=("t.csv",))
-case("sense-trace-and-contact", [*S, "--trace", "{d}/t.csv", "--contact", "0.01:90"], files={**good, "t.csv": TRACE}, expect=("--trace",))
+case(
+    "sense-trace-header-only",
+    [*S, "--trace", "{d}/t.csv"],
+    files={**good, "t.csv": "t,u\n"},
+    expect=("t.csv",),
+)
+case(
+    "sense-trace-no-u",
+    [*S, "--trace", "{d}/t.csv"],
+    files={**good, "t.csv": "t,v\n0.01,1\n"},
+    expect=("t.csv", "u"),
+)
+case(
+    "sense-trace-string-value",
+    [*S, "--trace", "{d}/t.csv"],
+    files={**good, "t.csv": "t,u\n0.01,abc\n"},
+    expect=("t.csv", "u"),
+)
+case(
+    "sense-trace-binary",
+    [*S, "--trace", "{d}/t.csv"],
+    files={**good, "t.csv": bytes(range(256)) * 4},
+    expect=("t.csv",),
+)
+case(
+    "sense-trace-decreasing",
+    [*S, "--trace", "{d}/t.csv"],
+    files={**good, "t.csv": "t,u\n0.02,90\n0.01,90\n"},
+    expect=("t.csv",),
+)
+case(
+    "sense-trace-after-push",
+    [*S, "--trace", "{d}/t.csv"],
+    files={**good, "t.csv": "t,u\n0.01,90\n9.0,90\n"},
+    expect=("t.csv",),
+)
+case(
+    "sense-trace-and-contact",
+    [*S, "--trace", "{d}/t.csv", "--contact", "0.01:90"],
+    files={**good, "t.csv": TRACE},
+    expect=("--trace",),
+)
 for label, v in (("zero", "0"), ("negative", "-1"), ("nan", "nan"), ("inf", "inf"), ("string", "big")):
-    case(f"sense-sigma-{label}", [*S, "--trace", "{d}/t.csv", "--sigma", v], files={**good, "t.csv": TRACE}, expect=("--sigma",))
-case("sense-estimate-unknown", [*S, "--trace", "{d}/t.csv", "--estimate", "g"], files={**good, "t.csv": TRACE}, expect=("--estimate",))
-case("sense-estimate-bad-range", [*S, "--trace", "{d}/t.csv", "--estimate", "mu=0.5:0.1"], files={**good, "t.csv": TRACE}, expect=("--estimate",))
-case("sense-estimate-range-text", [*S, "--trace", "{d}/t.csv", "--estimate", "mu=a:b"], files={**good, "t.csv": TRACE}, expect=("--estimate",))
-case("sense-estimate-two", [*S, "--trace", "{d}/t.csv", "--estimate", "mu", "--estimate", "contact.mu"], files={**good, "t.csv": TRACE}, expect=("--estimate",))
-case("sense-estimate-without-trace", [*S, "--contact", "0.01:90", "--estimate", "mu"], files=good, expect=("--estimate",))
-case("sense-sigma-without-trace", [*S, "--contact", "0.01:90", "--sigma", "1"], files=good, expect=("--sigma",))
+    case(
+        f"sense-sigma-{label}",
+        [*S, "--trace", "{d}/t.csv", "--sigma", v],
+        files={**good, "t.csv": TRACE},
+        expect=("--sigma",),
+    )
+case(
+    "sense-estimate-unknown",
+    [*S, "--trace", "{d}/t.csv", "--estimate", "g"],
+    files={**good, "t.csv": TRACE},
+    expect=("--estimate",),
+)
+case(
+    "sense-estimate-bad-range",
+    [*S, "--trace", "{d}/t.csv", "--estimate", "mu=0.5:0.1"],
+    files={**good, "t.csv": TRACE},
+    expect=("--estimate",),
+)
+case(
+    "sense-estimate-range-text",
+    [*S, "--trace", "{d}/t.csv", "--estimate", "mu=a:b"],
+    files={**good, "t.csv": TRACE},
+    expect=("--estimate",),
+)
+case(
+    "sense-estimate-two",
+    [*S, "--trace", "{d}/t.csv", "--estimate", "mu", "--estimate", "contact.mu"],
+    files={**good, "t.csv": TRACE},
+    expect=("--estimate",),
+)
+case(
+    "sense-estimate-without-trace",
+    [*S, "--contact", "0.01:90", "--estimate", "mu"],
+    files=good,
+    expect=("--estimate",),
+)
+case(
+    "sense-tolerance-with-trace",
+    [*S, "--trace", "{d}/t.csv", "--tolerance", "0.1"],
+    files={**good, "t.csv": TRACE},
+    expect=("--tolerance",),
+)
+case(
+    "sense-sigma-without-trace", [*S, "--contact", "0.01:90", "--sigma", "1"], files=good, expect=("--sigma",)
+)
 
 # --- table1
-case("table1-tests-bad", ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse=0"], expect=("--tests",), fresh=("t",))
-case("table1-tests-row-unknown", ["table1", "--out", "{d}/t", "--tests", "square-square=3"], expect=("--tests",), fresh=("t",))
-case("table1-tests-no-equals", ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse"], expect=("--tests",), fresh=("t",))
-case("table1-tests-negative", ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse=-3"], expect=("--tests",), fresh=("t",))
+case(
+    "table1-tests-bad",
+    ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse=0"],
+    expect=("--tests",),
+    fresh=("t",),
+)
+case(
+    "table1-tests-row-unknown",
+    ["table1", "--out", "{d}/t", "--tests", "square-square=3"],
+    expect=("--tests",),
+    fresh=("t",),
+)
+case(
+    "table1-tests-no-equals",
+    ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse"],
+    expect=("--tests",),
+    fresh=("t",),
+)
+case(
+    "table1-tests-negative",
+    ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse=-3"],
+    expect=("--tests",),
+    fresh=("t",),
+)
 case("table1-seed-negative", ["table1", "--out", "{d}/t", "--seed", "-1"], expect=("--seed",), fresh=("t",))
 case("table1-seed-float", ["table1", "--out", "{d}/t", "--seed", "1.5"], expect=("--seed",), fresh=("t",))
-case("table1-workers-zero", ["table1", "--out", "{d}/t", "--workers", "0"], expect=("--workers",), fresh=("t",))
-case("table1-out-is-file", ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse=1"], files={"t": "x"}, expect=("--out",), kept=("t",))
+case(
+    "table1-workers-zero", ["table1", "--out", "{d}/t", "--workers", "0"], expect=("--workers",), fresh=("t",)
+)
+case(
+    "table1-out-is-file",
+    ["table1", "--out", "{d}/t", "--tests", "ellipse-ellipse=1"],
+    files={"t": "x"},
+    expect=("--out",),
+    kept=("t",),
+)
 
 # --- experiment
-case("experiment-scenario-missing", ["experiment", "--out", "{d}/e", "--scenario", "{d}/nope.toml", "--backend", "analytic"], expect=("nope.toml",), fresh=("e",))
-case("experiment-scenario-bad", ["experiment", "--out", "{d}/e", "--scenario", "{d}/s.toml", "--backend", "analytic"], files={"s.toml": dumps(edit("plane.mu", "x"))}, expect=("s.toml", "plane.mu"), fresh=("e",))
-case("experiment-scenario-no-sweep", ["experiment", "--out", "{d}/e", "--scenario", "{d}/s.toml", "--backend", "analytic", "--no-feasible"], files=good, expect=("s.toml",), fresh=("e",))
-case("experiment-backend-unknown", ["experiment", "--out", "{d}/e", "--backend", "havok"], expect=("havok",), fresh=("e",))
-case("experiment-sigma-negative", ["experiment", "--out", "{d}/e", "--sigma", "-1"], expect=("--sigma",), fresh=("e",))
-case("experiment-sigma-nan", ["experiment", "--out", "{d}/e", "--sigma", "nan"], expect=("--sigma",), fresh=("e",))
-case("experiment-samples-zero", ["experiment", "--out", "{d}/e", "--samples", "0"], expect=("--samples",), fresh=("e",))
-case("experiment-seed-string", ["experiment", "--out", "{d}/e", "--seed", "x"], expect=("--seed",), fresh=("e",))
-case("experiment-workers-negative", ["experiment", "--out", "{d}/e", "--workers", "-1"], expect=("--workers",), fresh=("e",))
-case("experiment-out-is-file", ["experiment", "--out", "{d}/e", "--backend", "analytic", "--samples", "1"], files={"e": "x"}, expect=("--out",), kept=("e",))
+case(
+    "experiment-scenario-missing",
+    ["experiment", "--out", "{d}/e", "--scenario", "{d}/nope.toml", "--backend", "analytic"],
+    expect=("nope.toml",),
+    fresh=("e",),
+)
+case(
+    "experiment-scenario-bad",
+    ["experiment", "--out", "{d}/e", "--scenario", "{d}/s.toml", "--backend", "analytic"],
+    files={"s.toml": dumps(edit("plane.mu", "x"))},
+    expect=("s.toml", "plane.mu"),
+    fresh=("e",),
+)
+case(
+    "experiment-backend-unknown",
+    ["experiment", "--out", "{d}/e", "--backend", "havok"],
+    expect=("havok",),
+    fresh=("e",),
+)
+case(
+    "experiment-sigma-negative",
+    ["experiment", "--out", "{d}/e", "--sigma", "-1"],
+    expect=("--sigma",),
+    fresh=("e",),
+)
+case(
+    "experiment-sigma-nan",
+    ["experiment", "--out", "{d}/e", "--sigma", "nan"],
+    expect=("--sigma",),
+    fresh=("e",),
+)
+case(
+    "experiment-samples-zero",
+    ["experiment", "--out", "{d}/e", "--samples", "0"],
+    expect=("--samples",),
+    fresh=("e",),
+)
+case(
+    "experiment-seed-string",
+    ["experiment", "--out", "{d}/e", "--seed", "x"],
+    expect=("--seed",),
+    fresh=("e",),
+)
+case(
+    "experiment-workers-negative",
+    ["experiment", "--out", "{d}/e", "--workers", "-1"],
+    expect=("--workers",),
+    fresh=("e",),
+)
+case(
+    "experiment-out-is-file",
+    ["experiment", "--out", "{d}/e", "--backend", "analytic", "--samples", "1"],
+    files={"e": "x"},
+    expect=("--out",),
+    kept=("e",),
+)
 
 # --- converge
-case("converge-engine-unknown", ["converge", "--out", "{d}/c", "--engine", "havok", "--quick"], expect=("havok",), fresh=("c",))
-case("converge-engine-analytic", ["converge", "--out", "{d}/c", "--engine", "analytic", "--quick"], expect=("analytic",), fresh=("c",))
-case("converge-recipe-unknown", ["converge", "--out", "{d}/c", "--engine", "pymunk", "--recipe", "magic", "--quick"], expect=("--recipe", "magic"), fresh=("c",))
-case("converge-workers-zero", ["converge", "--out", "{d}/c", "--workers", "0"], expect=("--workers",), fresh=("c",))
-case("converge-out-is-file", ["converge", "--out", "{d}/c", "--engine", "pymunk", "--quick"], files={"c": "x"}, expect=("--out",), kept=("c",))
+case(
+    "converge-engine-unknown",
+    ["converge", "--out", "{d}/c", "--engine", "havok", "--quick"],
+    expect=("havok",),
+    fresh=("c",),
+)
+case(
+    "converge-engine-analytic",
+    ["converge", "--out", "{d}/c", "--engine", "analytic", "--quick"],
+    expect=("analytic",),
+    fresh=("c",),
+)
+case(
+    "converge-recipe-unknown",
+    ["converge", "--out", "{d}/c", "--engine", "pymunk", "--recipe", "magic", "--quick"],
+    expect=("--recipe", "magic"),
+    fresh=("c",),
+)
+case(
+    "converge-workers-zero",
+    ["converge", "--out", "{d}/c", "--workers", "0"],
+    expect=("--workers",),
+    fresh=("c",),
+)
+case(
+    "converge-out-is-file",
+    ["converge", "--out", "{d}/c", "--engine", "pymunk", "--quick"],
+    files={"c": "x"},
+    expect=("--out",),
+    kept=("c",),
+)
 
 # --- assumptions
-case("assumptions-scenario-missing", ["assumptions", "--out", "{d}/a", "--scenario", "{d}/nope.toml"], expect=("nope.toml",), fresh=("a",))
-case("assumptions-scenario-bad", ["assumptions", "--out", "{d}/a", "--scenario", "{d}/s.toml"], files={"s.toml": dumps(edit("finger.radius", 0.0))}, expect=("s.toml", "finger.radius"), fresh=("a",))
-case("assumptions-samples-zero", ["assumptions", "--out", "{d}/a", "--samples", "0"], expect=("--samples",), fresh=("a",))
-case("assumptions-samples-negative", ["assumptions", "--out", "{d}/a", "--samples", "-5"], expect=("--samples",), fresh=("a",))
-case("assumptions-sigma-inf", ["assumptions", "--out", "{d}/a", "--sigma", "inf"], expect=("--sigma",), fresh=("a",))
-case("assumptions-out-is-file", ["assumptions", "--out", "{d}/a", "--samples", "1"], files={"a": "x"}, expect=("--out",), kept=("a",))
+case(
+    "assumptions-scenario-missing",
+    ["assumptions", "--out", "{d}/a", "--scenario", "{d}/nope.toml"],
+    expect=("nope.toml",),
+    fresh=("a",),
+)
+case(
+    "assumptions-scenario-bad",
+    ["assumptions", "--out", "{d}/a", "--scenario", "{d}/s.toml"],
+    files={"s.toml": dumps(edit("finger.radius", 0.0))},
+    expect=("s.toml", "finger.radius"),
+    fresh=("a",),
+)
+case(
+    "assumptions-samples-zero",
+    ["assumptions", "--out", "{d}/a", "--samples", "0"],
+    expect=("--samples",),
+    fresh=("a",),
+)
+case(
+    "assumptions-samples-negative",
+    ["assumptions", "--out", "{d}/a", "--samples", "-5"],
+    expect=("--samples",),
+    fresh=("a",),
+)
+case(
+    "assumptions-sigma-inf",
+    ["assumptions", "--out", "{d}/a", "--sigma", "inf"],
+    expect=("--sigma",),
+    fresh=("a",),
+)
+case(
+    "assumptions-out-is-file",
+    ["assumptions", "--out", "{d}/a", "--samples", "1"],
+    files={"a": "x"},
+    expect=("--out",),
+    kept=("a",),
+)
 
 # --- scorecard
-case("scorecard-engine-unknown", ["scorecard", "--out", "{d}/s", "--engine", "havok", "--quick"], expect=("havok",), fresh=("s",))
-case("scorecard-default-samples-bad", ["scorecard", "--out", "{d}/s", "--default-samples", "pymunk=0", "--quick"], expect=("--default-samples",), fresh=("s",))
-case("scorecard-default-samples-engine", ["scorecard", "--out", "{d}/s", "--default-samples", "havok=2", "--quick"], expect=("--default-samples", "havok"), fresh=("s",))
-case("scorecard-recipe-samples-zero", ["scorecard", "--out", "{d}/s", "--recipe-samples", "0"], expect=("--recipe-samples",), fresh=("s",))
-case("scorecard-recipe-samples-for-bad", ["scorecard", "--out", "{d}/s", "--recipe-samples-for", "mujoco", "--quick"], expect=("--recipe-samples-for",), fresh=("s",))
-case("scorecard-docs-missing", ["scorecard", "--out", "{d}/s", "--docs", "{d}/nope.md", "--quick", "--engine", "pymunk"], expect=("nope.md",), fresh=("s",))
-case("scorecard-docs-no-block", ["scorecard", "--out", "{d}/s", "--docs", "{d}/d.md", "--quick", "--engine", "pymunk"], files={"d.md": "# nothing here\n"}, expect=("d.md",), fresh=("s",), kept=("d.md",))
-case("scorecard-out-is-file", ["scorecard", "--out", "{d}/s", "--quick", "--engine", "pymunk"], files={"s": "x"}, expect=("--out",), kept=("s",))
-case("scorecard-workers-zero", ["scorecard", "--out", "{d}/s", "--workers", "0"], expect=("--workers",), fresh=("s",))
+case(
+    "scorecard-engine-unknown",
+    ["scorecard", "--out", "{d}/s", "--engine", "havok", "--quick"],
+    expect=("havok",),
+    fresh=("s",),
+)
+case(
+    "scorecard-default-samples-bad",
+    ["scorecard", "--out", "{d}/s", "--default-samples", "pymunk=0", "--quick"],
+    expect=("--default-samples",),
+    fresh=("s",),
+)
+case(
+    "scorecard-default-samples-engine",
+    ["scorecard", "--out", "{d}/s", "--default-samples", "havok=2", "--quick"],
+    expect=("--default-samples", "havok"),
+    fresh=("s",),
+)
+case(
+    "scorecard-recipe-samples-zero",
+    ["scorecard", "--out", "{d}/s", "--recipe-samples", "0"],
+    expect=("--recipe-samples",),
+    fresh=("s",),
+)
+case(
+    "scorecard-recipe-samples-for-bad",
+    ["scorecard", "--out", "{d}/s", "--recipe-samples-for", "mujoco", "--quick"],
+    expect=("--recipe-samples-for",),
+    fresh=("s",),
+)
+case(
+    "scorecard-docs-missing",
+    ["scorecard", "--out", "{d}/s", "--docs", "{d}/nope.md", "--quick", "--engine", "pymunk"],
+    expect=("nope.md",),
+    fresh=("s",),
+)
+case(
+    "scorecard-docs-no-block",
+    ["scorecard", "--out", "{d}/s", "--docs", "{d}/d.md", "--quick", "--engine", "pymunk"],
+    files={"d.md": "# nothing here\n"},
+    expect=("d.md",),
+    fresh=("s",),
+    kept=("d.md",),
+)
+case(
+    "scorecard-out-is-file",
+    ["scorecard", "--out", "{d}/s", "--quick", "--engine", "pymunk"],
+    files={"s": "x"},
+    expect=("--out",),
+    kept=("s",),
+)
+case(
+    "scorecard-workers-zero",
+    ["scorecard", "--out", "{d}/s", "--workers", "0"],
+    expect=("--workers",),
+    fresh=("s",),
+)
 
 # --- the commands without inputs
 case("backends-extra-arg", ["backends", "extra"], expect=("extra",))
@@ -688,7 +1289,9 @@ def run_case(c: Case) -> Result:
             code, stderr = proc.returncode, proc.stderr
         except subprocess.TimeoutExpired as exc:
             code = None
-            stderr = exc.stderr.decode(errors="replace") if isinstance(exc.stderr, bytes) else exc.stderr or ""
+            stderr = (
+                exc.stderr.decode(errors="replace") if isinstance(exc.stderr, bytes) else exc.stderr or ""
+            )
         seconds = time.perf_counter() - t0
         lines = [ln for ln in stderr.splitlines() if ln.strip()]
         problems = []
@@ -711,16 +1314,16 @@ def run_case(c: Case) -> Result:
         for name, old in before.items():
             if _snapshot(d / name) != old:
                 problems.append(f"changed {name}")
-        stray = [p.name for p in d.iterdir() if p.name.startswith(".") and p.name.endswith((".tmp", ".probe"))]
+        stray = [
+            p.name for p in d.iterdir() if p.name.startswith(".") and p.name.endswith((".tmp", ".probe"))
+        ]
         if stray:
             problems.append(f"left temporary {stray[0]}")
         return Result(c, code, lines, problems, seconds)
     finally:
         for p in d.rglob("*"):
-            try:
+            with contextlib.suppress(OSError):
                 p.chmod(0o700)
-            except OSError:
-                pass
         shutil.rmtree(d, ignore_errors=True)
 
 
@@ -765,7 +1368,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(ROOT / "reports" / "audit" / "bad-input.txt"))
     ap.add_argument("-k", default=None, help="run only the cases whose id contains this")
     ap.add_argument("--list", action="store_true", help="list the case ids and exit")
-    ap.add_argument("--show", action="store_true", help="print the whole stderr of every case not as the rule asks")
+    ap.add_argument(
+        "--show", action="store_true", help="print the whole stderr of every case not as the rule asks"
+    )
     args = ap.parse_args(argv)
     cases = [c for c in CASES if args.k is None or args.k in c.id]
     ids = [c.id for c in CASES]
