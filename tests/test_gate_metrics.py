@@ -211,9 +211,9 @@ def test_not_gated_samples_are_still_held_to_the_baseline(tmp_path, capsys):
             "ng.toml: not_gated[0].sample: unknown key",
         ),
         (
-            '[[not_gated]]\nscenario = "s"\nbackend = "b"\nreason = "r"\n'
-            '[[not_gated]]\nscenario = "s"\nbackend = "b"\nreason = "again"\n',
-            "ng.toml: not_gated[1]: s on b is listed twice",
+            '[[not_gated]]\nscenario = "s"\nbackend = "bullet"\nreason = "r"\n'
+            '[[not_gated]]\nscenario = "s"\nbackend = "bullet"\nreason = "again"\n',
+            "ng.toml: not_gated[1]: s on bullet is listed twice",
         ),
         ('[not_gatd]\nscenario = "s"\n', "ng.toml: not_gatd: unknown table"),
         ("[[not_gated]\n", "ng.toml: unreadable"),

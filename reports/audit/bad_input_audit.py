@@ -1231,6 +1231,59 @@ case(
     fresh=("s",),
 )
 
+# --- more paths and flags
+case("run-no-scenario", ["run", "--out", "{d}/r"], expect=("scenarios",), fresh=("r",))
+case(
+    "regress-junit-no-folder",
+    ["regress", "{d}/s.toml", "--junit", "{d}/no/j.xml"],
+    files=good,
+    expect=("--junit",),
+)
+case(
+    "regress-update-baseline-no-folder",
+    ["regress", "{d}/s.toml", "--update-baseline", "--baseline", "{d}/no/b.json"],
+    files=good,
+    expect=("--baseline",),
+)
+case(
+    "experiment-scenario-folder",
+    ["experiment", "--out", "{d}/e", "--scenario", "{d}/sc", "--backend", "analytic"],
+    files={"sc": _folder("sc")},
+    expect=("sc",),
+    fresh=("e",),
+)
+case(
+    "scorecard-cache-is-file",
+    ["scorecard", "--out", "{d}/s", "--cache", "{d}/c", "--quick", "--engine", "pymunk"],
+    files={"c": "x"},
+    expect=("c",),
+    fresh=("s",),
+    kept=("c",),
+)
+sim(
+    "unsupported-ellipse-finger-on-bullet",
+    edit("finger", {"shape": "ellipse", "semi_axes": [0.02, 0.01]}),
+    ("backends.bullet",),
+    "--backend",
+    "bullet",
+)
+sim(
+    "sweep-finger-radius-on-ellipse-finger",
+    edit(
+        "sweep",
+        {"parameter": "finger.radius", "values": [0.01]},
+        edit("finger", {"shape": "ellipse", "semi_axes": [0.02, 0.01]}),
+    ),
+    ("sweep.parameter",),
+)
+case(
+    "sense-contact-duplicate-time",
+    [*S, "--contact", "0.01:90", "--contact", "0.01:90"],
+    files=good,
+    expect=("--contact",),
+)
+case("backends-json-extra", ["backends", "--json", "extra"], expect=("extra",))
+
 # --- the commands without inputs
 case("backends-extra-arg", ["backends", "extra"], expect=("extra",))
 case("example-extra-flag", ["example", "--out", "x"], expect=("--out",))
@@ -1366,13 +1419,16 @@ def _strip_tmp(text: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "reports" / "audit" / "bad-input.txt"))
-    ap.add_argument("-k", default=None, help="run only the cases whose id contains this")
+    ap.add_argument(
+        "-k", default=None, help="run only the cases whose id contains one of these (comma-separated)"
+    )
     ap.add_argument("--list", action="store_true", help="list the case ids and exit")
     ap.add_argument(
         "--show", action="store_true", help="print the whole stderr of every case not as the rule asks"
     )
     args = ap.parse_args(argv)
-    cases = [c for c in CASES if args.k is None or args.k in c.id]
+    keys = args.k.split(",") if args.k else None
+    cases = [c for c in CASES if keys is None or any(k in c.id for k in keys)]
     ids = [c.id for c in CASES]
     dup = sorted({i for i in ids if ids.count(i) > 1})
     assert not dup, f"case ids must be unique: {dup}"
