@@ -638,6 +638,13 @@ sim(
     "--backend",
     "bullet",
 )
+sim(
+    "backends-bullet-feet-outweigh-object",
+    edit("backends.bullet.foot_mass", 0.5),
+    ("backends.bullet.foot_mass",),
+    "--backend",
+    "bullet",
+)
 
 # --- simulate flags and outputs
 good = {"s.toml": dumps(base())}
