@@ -476,12 +476,13 @@ def run_scorecard(
     for e in engines:
         for r in recipes[e]:
             if r.role == "default":
-                m = metrics[metrics["backend"] == e]
+                m, skip_r = metrics[metrics["backend"] == e], []
             else:
                 k_e = int(cut_recipes.get(e, k_recipe))
                 scs = [_with_settings(_subsample(sc, k_e), e, dict(r.settings)) for sc in scenarios]
-                m, _ = _run(scs, [e], cache_dir / f"{e}-{r.name}", workers, progress)
+                m, skip_r = _run(scs, [e], cache_dir / f"{e}-{r.name}", workers, progress)
                 m = m[m["backend"] == e]
+            engine_skips = {n for n, b, _ in skipped if b == e}
             rows.append(
                 {
                     "engine": e,
@@ -490,6 +491,12 @@ def run_scorecard(
                     "settings": dict(r.settings),
                     "doc": r.doc,
                     "accuracy": _accuracy(m, durations),
+                    # sweeps this recipe does not model where the engine's defaults do, and why
+                    "not_modelled": [
+                        {"scenario": n, "reason": why}
+                        for n, b, why in skip_r
+                        if b == e and n not in engine_skips
+                    ],
                 }
             )
             row_recipes.append(r)
@@ -676,11 +683,12 @@ def markdown(doc: Mapping[str, Any]) -> str:
             fail = f" [{v['failed']}]" if v["failed"] else ""
             cells.append(f"{_f(v['u_max_worst_deg'], 3)} / {_f(v['u_max_median_deg'], 3)}{fail}")
         lines.append(f"| {r['engine']} | {r['recipe']} | " + " | ".join(cells) + " |")
-    if doc["skipped"]:
-        lines += [
-            "",
-            "Not modelled: "
-            + "; ".join(f"{s['backend']} on {s['scenario']} ({s['reason']})" for s in doc["skipped"])
-            + ".",
-        ]
+    notes = [f"{s['backend']} on {s['scenario']} ({s['reason']})" for s in doc["skipped"]]
+    notes += [
+        f"{r['engine']} {r['recipe']} on {s['scenario']} ({s['reason']})"
+        for r in rows
+        for s in r.get("not_modelled", [])
+    ]
+    if notes:
+        lines += ["", "Not modelled: " + "; ".join(notes) + "."]
     return "\n".join(lines) + "\n"

@@ -267,6 +267,12 @@ def test_feet_that_cannot_be_built_are_a_scenario_error_naming_the_setting():
     with pytest.raises(ScenarioError, match=r"backends\.bullet\.foot_mass: .*below 0\.000571 kg"):
         BulletSimulator(support_points=200).run(sc)  # 175 feet of 1 g outweigh 0.1 kg
     assert BulletSimulator(support_points=200, foot_mass=5e-4).unsupported(sc) is None
+    # feet_z puts each point's whole share of the mass in its foot: the tripod's three points
+    # lie outside its radius of gyration, so no object link is left with a positive inertia
+    tripod = dataclasses.replace(load_scenario(SCENARIOS / "tripod-triangle.toml"), sweep=None)
+    key, why = BulletSimulator(support="feet_z").unsupported(tripod)
+    assert key == "backends.bullet.support" and "3 points carry more inertia" in why
+    assert BulletSimulator().unsupported(tripod) is None
 
 
 def test_simulate_with_feet_heavier_than_the_object_exits_2_naming_file_and_key(tmp_path, capsys):

@@ -168,6 +168,14 @@ def test_a_probe_the_recipe_cannot_run_says_why():
     }
     line = next(x for x in sc_mod.markdown(doc).splitlines() if x.startswith("| pymunk |"))
     assert line.endswith("| 1.20× | — (not modelled: the pymunk backend models disc fingers only) | — |")
+    # a recipe that does not model a sweep its engine's defaults do says why, beside the table
+    doc["rows"][0]["not_modelled"] = [{"scenario": "tripod-triangle", "reason": "three feet"}]
+    doc["skipped"] = [{"scenario": "ellipse-ellipse", "backend": "pymunk", "reason": "disc fingers only"}]
+    notes = sc_mod.markdown(doc).splitlines()[-1]
+    assert notes == (
+        "Not modelled: pymunk on ellipse-ellipse (disc fingers only); "
+        "pymunk default on tripod-triangle (three feet)."
+    )
 
 
 def test_every_engine_times_its_own_raw_step():

@@ -71,8 +71,11 @@ def feet_layout(
     ``"feet"`` or ``"feet_z"`` recipe of ``settings``.
 
     Raises :class:`LayoutError` naming ``support_points`` when the feet need more than
-    :data:`~.settings.MAX_BODIES` multibodies, and ``foot_mass`` (``support_points`` for
-    ``"feet_z"``) when the feet would carry more mass or inertia than the object has.
+    :data:`~.settings.MAX_BODIES` multibodies, ``foot_mass`` when the ``"feet"`` would carry
+    more mass or inertia than the object has, and, for ``"feet_z"`` (whose feet carry all
+    of it), ``support_points`` when its multibodies' links leave no mass and ``support`` when
+    its points have more inertia than the object (points outside its radius of gyration,
+    e.g. the tripod's three).
     """
     support = str(settings["support"])
     points, weights = bullet_support(
@@ -111,9 +114,14 @@ def feet_layout(
                 f"the {n} feet carry more mass or inertia than the object; lower foot_mass "
                 f"(below {mass / n:.3g} kg) or support_points",
             )
+        if m_obj <= 0:
+            raise LayoutError(
+                "support_points",
+                f"the {n} feet's {n_bodies} multibodies leave the object no mass; lower support_points",
+            )
         raise LayoutError(
-            "support_points",
-            f"the {n} feet's {n_bodies} multibodies leave the object no mass or inertia; "
-            "lower support_points",
+            "support",
+            f"support = 'feet_z' puts each point's whole share of the mass in its foot, and these "
+            f"{n} points carry more inertia than the object has",
         )
     return FeetLayout(points, weights, groups, mf, m_feet, m_obj, c_obj, izz)
