@@ -49,7 +49,7 @@ from pushpose.analytic.model import PushModel, build_model
 from pushpose.analytic.sensing import POSE_TOLERANCE_DEG, POSE_TOLERANCE_M, pose_distance
 from pushpose.analytic.table import SenseTable, table_for
 from pushpose.analytic.trace_frontier import FRONTIER_SCREEN, MAX_FRONTIERS, bracket_frontier, frontier_pairs
-from pushpose.analytic.trace_polish import FD_STEP_SCAN, polish_joint
+from pushpose.analytic.trace_polish import kept_start, polish_joint
 from pushpose.errors import ScenarioError
 from pushpose.geometry import PolygonShape
 from pushpose.scenario import Scenario
@@ -491,18 +491,16 @@ def _refine_direct(
 
     A start whose push loses contact before the last reading cannot explain the trace;
     when ``s`` is such a start (the table, interpolating near a loss of contact, can put
-    an optimum just outside the starts that keep contact), the basin [s - 2 h, s + 2 h]
-    (h = ``FD_STEP_SCAN``) is scanned on pushes first and the best start that keeps contact
-    taken; a Gauss-Newton step that leaves those starts is halved back.
+    an optimum just outside the starts that keep contact), the best start that keeps contact
+    in its basin is taken first (:func:`~pushpose.analytic.trace_polish.kept_start`); a
+    Gauss-Newton step that leaves those starts is halved back.
     """
     U0 = direct.u(np.array([s]))[0]
     if not np.all(np.isfinite(U0)):
-        xs = np.linspace(max(lo, s - 2 * FD_STEP_SCAN), min(hi, s + 2 * FD_STEP_SCAN), 17)
-        Us = direct.u(xs)
-        rs = np.where(np.all(np.isfinite(Us), axis=1), np.sum((Us - u_read) ** 2, axis=1), np.inf)
-        if not np.isfinite(rs).any():
+        found = kept_start(direct.u, s, lo, hi, u_read)
+        if found is None:
             return s, math.inf, 0.0
-        s = float(xs[int(np.argmin(rs))])
+        s = found[0]
     best = (s, math.inf, 0.0)
     for _ in range(iterations):
         a, b = max(s - FD_STEP, lo), min(s + FD_STEP, hi)

@@ -23,6 +23,7 @@ optimum and by the study's ideal observer over (s0, mu) on each of its grid opti
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,14 +33,14 @@ from pushpose.analytic.batch import push_many
 from pushpose.analytic.model import PushModel, build_model
 from pushpose.scenario import Scenario
 
-__all__ = ["FD_STEP_SCAN", "LOST_RESIDUAL", "JointFit", "polish_joint"]
+__all__ = ["FD_STEP_SCAN", "LOST_RESIDUAL", "JointFit", "kept_start", "polish_joint"]
 
 #: the whitened residual (in sigma) of each reading of a push that loses contact
 LOST_RESIDUAL = 1e3
 #: central-difference steps: s0 (m) and the coefficient p
 FD_STEP_S = 2e-6
-#: half-width (m) of the scan of a start whose push loses contact (about the tables' s0
-#: spacing); the s0-only refinement (``trace._refine_direct``) scans the same basin
+#: half-width (m) of the scan of a start whose push loses contact (:func:`kept_start`; about
+#: the tables' s0 spacing)
 FD_STEP_SCAN = 3e-4
 FD_STEP_P = 1e-5
 #: least_squares' limit on residual evaluations per polish
@@ -82,6 +83,25 @@ class _Pushes:
         return res.u[:, self.off :]
 
 
+def kept_start(
+    u_at: Callable[[np.ndarray], np.ndarray], s0: float, lo: float, hi: float, u_read: np.ndarray
+) -> tuple[float, np.ndarray] | None:
+    """The start that keeps contact to the last reading with the least RSS against
+    ``u_read`` (k,), among 17 evenly spaced over [s0 - 2 h, s0 + 2 h] within [lo, hi] m
+    (h = :data:`FD_STEP_SCAN`): (s0 m, its readings (k,)), or None when none keeps contact.
+    ``u_at(xs)`` gives the pushes' readings (n, k) for starts ``xs`` (n,), non-finite where
+    contact is lost. Both refinements on direct pushes (the s0-only ``trace._refine_direct``
+    and :func:`polish_joint`) scan so from a start whose push loses contact."""
+    xs = np.linspace(max(lo, s0 - 2 * FD_STEP_SCAN), min(hi, s0 + 2 * FD_STEP_SCAN), 17)
+    Us = u_at(xs)
+    keep = np.all(np.isfinite(Us), axis=1)
+    if not keep.any():
+        return None
+    rs = np.where(keep, np.sum((np.where(keep[:, None], Us, 0.0) - u_read) ** 2, axis=1), np.inf)
+    best = int(np.argmin(rs))
+    return float(xs[best]), Us[best]
+
+
 def polish_joint(
     scenario: Scenario,
     key: str,
@@ -107,17 +127,11 @@ def polish_joint(
     u0 = pushes.u(np.array([x0[0]]), float(x0[1]))[0]
     if not np.all(np.isfinite(u0)):
         # the tables, interpolating near a loss of contact, can put an optimum just outside
-        # the starts that keep contact: scan the basin [s0 - 2 h, s0 + 2 h] (h =
-        # FD_STEP_SCAN) at p on pushes, as the s0-only refinement does, and polish from the
-        # best start that keeps contact
-        xs = np.linspace(max(lo[0], x0[0] - 2 * FD_STEP_SCAN), min(hi[0], x0[0] + 2 * FD_STEP_SCAN), 17)
-        Us = pushes.u(xs, float(x0[1]))
-        keep = np.all(np.isfinite(Us), axis=1)
-        if not keep.any():
+        # the starts that keep contact: polish from the best start that keeps it nearby
+        found = kept_start(lambda xs: pushes.u(xs, float(x0[1])), float(x0[0]), lo[0], hi[0], u_read)
+        if found is None:
             return JointFit(float(x0[0]), float(x0[1]), math.inf, None, None, pushes.count)
-        rs = np.where(keep, np.sum((np.where(keep[:, None], Us, 0.0) - u_read) ** 2, axis=1), np.inf)
-        best = int(np.argmin(rs))
-        x0, u0 = np.array([xs[best], x0[1]]), Us[best]
+        x0, u0 = np.array([found[0], x0[1]]), found[1]
 
     def resid(x: np.ndarray) -> np.ndarray:
         u = pushes.u(np.array([x[0]]), float(x[1]))[0]

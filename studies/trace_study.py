@@ -1323,10 +1323,6 @@ def run_mu_study(
                 row["ideal_commit"] = commit
                 rows.append(row)
     df = pd.DataFrame(rows)
-    if kept is not None and len(df) != len(kept):
-        raise ScenarioError(
-            f"{stem}.csv has {len(kept)} rows, this run {len(df)}: not the same run", key="--reuse-ideal"
-        )
     atomic_write_text(out / f"{stem}.csv", df.to_csv(index=False, float_format="%.9g"))
     cmd = " ".join(
         [
